@@ -1,0 +1,29 @@
+#include "contact_list.hpp"
+
+namespace silo {
+
+void ContactList::rebuild(const std::vector<std::uint64_t>& new_keys,
+                          std::span<const std::uint32_t> index_of_id) {
+  std::vector<double> sx(new_keys.size(), 0.0), sz(new_keys.size(), 0.0);
+  // Both key lists are sorted: one merge pass carries the history over.
+  std::size_t a = 0;
+  for (std::size_t b = 0; b < new_keys.size(); ++b) {
+    while (a < key_.size() && key_[a] < new_keys[b]) ++a;
+    if (a < key_.size() && key_[a] == new_keys[b]) sx[b] = sx_[a], sz[b] = sz_[a];
+  }
+  key_ = new_keys;
+  sx_.swap(sx);
+  sz_.swap(sz);
+  remap(index_of_id);
+}
+
+void ContactList::remap(std::span<const std::uint32_t> index_of_id) {
+  i_.resize(key_.size());
+  j_.resize(key_.size());
+  for (std::size_t k = 0; k < key_.size(); ++k) {
+    i_[k] = index_of_id[key_[k] >> 32];
+    j_[k] = index_of_id[key_[k] & 0xffffffffu];
+  }
+}
+
+} // namespace silo

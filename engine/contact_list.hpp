@@ -1,0 +1,35 @@
+#pragma once
+// Candidate pairs with their tangential history, sorted by the stable-id key (lo << 32 | hi).
+// The shear of a pair lives with its key, not with memory positions, so it survives every
+// rebuild of the candidate list and every reordering of the particles.
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "particle_view.hpp"
+
+namespace silo {
+
+class ContactList {
+public:
+  // Replaces the candidates by new_keys (sorted, unique), keeping the shear of every key that
+  // is in both lists; index_of_id maps a stable id to its memory index.
+  void rebuild(const std::vector<std::uint64_t>& new_keys,
+               std::span<const std::uint32_t> index_of_id);
+
+  // Updates the memory indices after the particles were permuted.
+  void remap(std::span<const std::uint32_t> index_of_id);
+
+  PairListView view() { return {i_, j_, sx_, sz_}; }
+  std::size_t size() const { return key_.size(); }
+  std::span<const std::uint64_t> keys() const { return key_; }
+  std::span<const double> shear_x() const { return sx_; }
+  std::span<const double> shear_z() const { return sz_; }
+
+private:
+  std::vector<std::uint64_t> key_;
+  std::vector<std::uint32_t> i_, j_;
+  std::vector<double> sx_, sz_;
+};
+
+} // namespace silo

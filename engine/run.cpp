@@ -1,0 +1,67 @@
+#include "run.hpp"
+
+#include <chrono>
+
+#include "recorder.hpp"
+
+namespace silo {
+
+World make_world(const Scene& s) {
+  Particles p;
+  double dmax = 0.0;
+  for (std::size_t k = 0; k < s.particles.size(); ++k) {
+    const auto& ps = s.particles[k];
+    const double r = 0.5 * ps.diameter;
+    p.add(std::uint32_t(k), ps.position.x, ps.position.z, ps.velocity.x, ps.velocity.z, ps.omega, r,
+          sphere_mass(r, s.material.density));
+    dmax = std::max(dmax, ps.diameter);
+  }
+  WorldConfig c;
+  c.pair_law = mix(s.material, s.material);
+  c.pair_law.limit_force = s.limit_force;
+  c.pair_law.tangential_damping = s.tangential_damping;
+  c.wall_law = c.pair_law; // walls are of the particles' material
+  c.gravity = s.gravity;
+  c.dt = s.dt;
+  c.skin = s.skin_ratio * dmax;
+  c.rebuild_every_step = s.rebuild_every_step;
+  c.max_overlap_ratio = s.max_overlap_ratio;
+  return World(std::move(p), s.walls, c);
+}
+
+RunResult run_scene(const Scene& scene, const RunHooks& hooks) {
+  const auto t0 = std::chrono::steady_clock::now();
+  RunResult res;
+  World world = make_world(scene);
+  TrajectoryHeader h;
+  h.model = scene.model;
+  h.particles = std::uint32_t(scene.particles.size());
+  h.dt = scene.dt;
+  h.scene_toml = scene.resolved_toml();
+  TrajectoryWriter out(scene.trajectory, h);
+  auto finish = [&](int code, std::string msg) {
+    out.close();
+    res.exit_code = code;
+    res.message = std::move(msg);
+    res.steps = world.step_count();
+    res.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return res;
+  };
+  if (auto f = world.setup_forces(); f.failed) return finish(exit_numerical_failure, f.what);
+  out.write(capture(world));
+  ++res.frames;
+  for (std::uint64_t k = 1; k <= scene.steps; ++k) {
+    if (hooks.stop && hooks.stop->load())
+      return finish(exit_interrupted, "interrupted by a signal");
+    if (hooks.before_step) hooks.before_step(world);
+    if (scene.sort_every && k % scene.sort_every == 0) world.sort_by_cells();
+    if (auto f = world.step(); f.failed) return finish(exit_numerical_failure, f.what);
+    if (k % scene.every_steps == 0) {
+      out.write(capture(world));
+      ++res.frames;
+    }
+  }
+  return finish(exit_ok, "");
+}
+
+} // namespace silo

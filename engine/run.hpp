@@ -1,0 +1,42 @@
+#pragma once
+// Running an explicit scene: build the world, start up, step, record, stop on failure.
+#include <atomic>
+#include <functional>
+#include <string>
+
+#include "scene.hpp"
+#include "world.hpp"
+
+namespace silo {
+
+// The exit codes of both tools (README, "Exit codes").
+enum ExitCode : int {
+  exit_ok = 0,
+  exit_unexpected = 1,
+  exit_invalid_input = 2,
+  exit_numerical_failure = 3,
+  exit_interrupted = 4,
+};
+
+World make_world(const Scene& scene);
+
+struct RunResult {
+  int exit_code = exit_ok;
+  std::string message;      // what went wrong, for the user
+  std::uint64_t steps = 0;  // steps completed
+  std::uint64_t frames = 0; // frames written
+  double wall_seconds = 0.0;
+};
+
+struct RunHooks {
+  // Called before every step (tests use it to reorder or rebuild at will).
+  std::function<void(World&)> before_step;
+  // Set asynchronously (a signal) to stop after the current step.
+  const std::atomic<bool>* stop = nullptr;
+};
+
+// Runs the scene and writes its trajectory to scene.trajectory. Frames already written stay
+// readable whatever happens later in the run.
+RunResult run_scene(const Scene& scene, const RunHooks& hooks = {});
+
+} // namespace silo

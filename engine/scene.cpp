@@ -1,0 +1,379 @@
+#include "scene.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <initializer_list>
+#include <sstream>
+
+#include <toml++/toml.h>
+
+#include "cell_grid.hpp"
+
+namespace silo {
+
+namespace {
+
+// The shortest decimal that reads back to the same double, as messages show numbers.
+std::string shortest(double v) {
+  char buf[32];
+  auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+// The same as a TOML float (which needs a '.' or an exponent to stay a float).
+std::string fmt(double v) {
+  std::string s = shortest(v);
+  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
+  return s;
+}
+
+// An allowed interval, printed the way the messages state it.
+struct Range {
+  double lo = -INFINITY, hi = INFINITY;
+  bool lo_closed = true, hi_closed = true;
+  bool contains(double v) const {
+    return (lo_closed ? v >= lo : v > lo) && (hi_closed ? v <= hi : v < hi);
+  }
+  std::string text() const {
+    if (hi == INFINITY) return (lo_closed ? ">= " : "> ") + shortest(lo);
+    if (lo == -INFINITY) return (hi_closed ? "<= " : "< ") + shortest(hi);
+    return std::string(lo_closed ? "[" : "(") + shortest(lo) + ", " + shortest(hi) +
+           (hi_closed ? "]" : ")");
+  }
+};
+const Range positive{0.0, INFINITY, false, true};
+const Range non_negative{0.0, INFINITY, true, true};
+const Range any_real{};
+
+class Parser {
+public:
+  explicit Parser(std::string name) : name_(std::move(name)) {}
+
+  [[noreturn]] void fail(const toml::node* node, const std::string& key, const std::string& value,
+                         const std::string& allowed) const {
+    std::ostringstream os;
+    os << name_;
+    if (node && node->source().begin.line > 0) os << ":" << node->source().begin.line;
+    os << ": " << key;
+    if (!value.empty()) os << " = " << value;
+    os << ": " << allowed;
+    throw SceneError(os.str());
+  }
+
+  static std::string text(const toml::node& node) {
+    if (node.is_floating_point()) return shortest(node.value<double>().value());
+    std::ostringstream os;
+    node.visit([&](auto&& v) { os << v; });
+    return os.str();
+  }
+
+  void keys(const toml::table& t, const std::string& path, std::initializer_list<const char*> ok) {
+    for (auto&& [k, v] : t) {
+      bool known = false;
+      for (const char* name : ok) known = known || k.str() == name;
+      if (!known) {
+        std::string list;
+        for (const char* name : ok) list += std::string(list.empty() ? "" : ", ") + name;
+        fail(&v, join(path, k.str()), text(v), "unknown key; allowed here: " + list);
+      }
+    }
+  }
+
+  static std::string join(const std::string& path, std::string_view key) {
+    return path.empty() ? std::string(key) : path + "." + std::string(key);
+  }
+
+  const toml::table* table(const toml::table& t, const std::string& path, const char* key) {
+    const toml::node* n = t.get(key);
+    if (!n) return nullptr;
+    if (!n->is_table())
+      fail(n, join(path, key), text(*n), "must be a table [" + join(path, key) + "]");
+    return n->as_table();
+  }
+
+  double number(const toml::table& t, const std::string& path, const char* key, double def,
+                const Range& range) {
+    const toml::node* n = t.get(key);
+    if (!n) return def;
+    if (!n->is_number()) fail(n, join(path, key), text(*n), "must be a number " + range.text());
+    const double v = n->value<double>().value();
+    if (!std::isfinite(v) || !range.contains(v))
+      fail(n, join(path, key), text(*n), "must be " + range.text());
+    return v;
+  }
+
+  std::uint64_t count(const toml::table& t, const std::string& path, const char* key,
+                      std::uint64_t def, std::uint64_t min) {
+    const toml::node* n = t.get(key);
+    if (!n) return def;
+    if (!n->is_integer() || n->value<std::int64_t>().value() < std::int64_t(min))
+      fail(n, join(path, key), text(*n), "must be an integer >= " + std::to_string(min));
+    return std::uint64_t(n->value<std::int64_t>().value());
+  }
+
+  bool boolean(const toml::table& t, const std::string& path, const char* key, bool def) {
+    const toml::node* n = t.get(key);
+    if (!n) return def;
+    if (!n->is_boolean()) fail(n, join(path, key), text(*n), "must be true or false");
+    return n->value<bool>().value();
+  }
+
+  std::string string(const toml::table& t, const std::string& path, const char* key,
+                     const std::string& def) {
+    const toml::node* n = t.get(key);
+    if (!n) return def;
+    if (!n->is_string()) fail(n, join(path, key), text(*n), "must be a string");
+    return n->value<std::string>().value();
+  }
+
+  Vec2 vec2(const toml::table& t, const std::string& path, const char* key, Vec2 def,
+            bool required = false) {
+    const toml::node* n = t.get(key);
+    if (!n) {
+      if (required) fail(&t, join(path, key), "", "missing; required: [x, z] in m");
+      return def;
+    }
+    const toml::array* a = n->as_array();
+    if (!a || a->size() != 2 || !(*a)[0].is_number() || !(*a)[1].is_number())
+      fail(n, join(path, key), text(*n), "must be an array of two numbers [x, z]");
+    Vec2 v{(*a)[0].value<double>().value(), (*a)[1].value<double>().value()};
+    if (!std::isfinite(v.x) || !std::isfinite(v.z))
+      fail(n, join(path, key), text(*n), "must be finite");
+    return v;
+  }
+
+  const std::string& name() const { return name_; }
+
+private:
+  std::string name_;
+};
+
+} // namespace
+
+Scene parse_scene(const std::string& text, const std::string& name) {
+  toml::table root;
+  try {
+    root = toml::parse(text, name);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream os;
+    os << name << ":" << e.source().begin.line << ": not valid TOML: " << e.description();
+    throw SceneError(os.str());
+  }
+  Parser p(name);
+  Scene s;
+  s.file = name;
+  p.keys(root, "",
+         {"model", "material", "contact", "time", "gravity", "output", "neighbour", "checks",
+          "particles", "walls"});
+  s.model = p.string(root, "", "model", s.model);
+  if (s.model != "planar")
+    p.fail(root.get("model"), "model", "\"" + s.model + "\"",
+           "must be \"planar\" (the quasi-2D model is not built yet)");
+
+  if (auto* m = p.table(root, "", "material")) {
+    p.keys(*m, "material",
+           {"density", "youngs_modulus", "poisson_ratio", "restitution", "friction"});
+    auto& mat = s.material;
+    mat.density = p.number(*m, "material", "density", mat.density, positive);
+    // The model's validity range, as LIGGGHTS enforces it: Y >= 5e6 Pa, nu in [0, 0.5],
+    // e in (0.05, 1].
+    mat.youngs_modulus = p.number(*m, "material", "youngs_modulus", mat.youngs_modulus,
+                                  Range{5e6, INFINITY, true, true});
+    mat.poisson_ratio =
+        p.number(*m, "material", "poisson_ratio", mat.poisson_ratio, Range{0.0, 0.5, true, true});
+    mat.restitution =
+        p.number(*m, "material", "restitution", mat.restitution, Range{0.05, 1.0, false, true});
+    mat.friction = p.number(*m, "material", "friction", mat.friction, non_negative);
+  }
+  if (auto* c = p.table(root, "", "contact")) {
+    p.keys(*c, "contact", {"limit_force", "tangential_damping"});
+    s.limit_force = p.boolean(*c, "contact", "limit_force", s.limit_force);
+    s.tangential_damping = p.boolean(*c, "contact", "tangential_damping", s.tangential_damping);
+  }
+  if (auto* t = p.table(root, "", "time")) {
+    p.keys(*t, "time", {"dt", "steps"});
+    s.dt = p.number(*t, "time", "dt", s.dt, positive);
+    s.steps = p.count(*t, "time", "steps", s.steps, 0);
+  }
+  if (auto* g = p.table(root, "", "gravity")) {
+    p.keys(*g, "gravity", {"g"});
+    s.gravity = p.vec2(*g, "gravity", "g", s.gravity);
+  }
+  if (auto* o = p.table(root, "", "output")) {
+    p.keys(*o, "output", {"trajectory", "every_steps"});
+    s.trajectory = p.string(*o, "output", "trajectory", s.trajectory);
+    s.every_steps = p.count(*o, "output", "every_steps", s.every_steps, 1);
+  }
+  if (auto* nb = p.table(root, "", "neighbour")) {
+    p.keys(*nb, "neighbour", {"skin", "rebuild_every_step", "sort_every"});
+    s.skin_ratio = p.number(*nb, "neighbour", "skin", s.skin_ratio, Range{0.0, 10.0, true, true});
+    s.rebuild_every_step = p.boolean(*nb, "neighbour", "rebuild_every_step", s.rebuild_every_step);
+    s.sort_every = p.count(*nb, "neighbour", "sort_every", s.sort_every, 0);
+  }
+  if (auto* ck = p.table(root, "", "checks")) {
+    p.keys(*ck, "checks", {"initial_overlap_max", "max_overlap"});
+    s.initial_overlap_max = p.number(*ck, "checks", "initial_overlap_max", s.initial_overlap_max,
+                                     Range{0.0, 0.5, true, true});
+    s.max_overlap_ratio =
+        p.number(*ck, "checks", "max_overlap", s.max_overlap_ratio, Range{0.0, 1.0, false, true});
+  }
+  if (const toml::node* n = root.get("particles")) {
+    const toml::array* a = n->as_array();
+    if (!a || !a->is_array_of_tables())
+      p.fail(n, "particles", Parser::text(*n), "must be an array of tables [[particles]]");
+    for (std::size_t k = 0; k < a->size(); ++k) {
+      const toml::table& t = *(*a)[k].as_table();
+      const std::string path = "particles[" + std::to_string(k) + "]";
+      p.keys(t, path, {"diameter", "position", "velocity", "omega"});
+      ParticleSpec ps;
+      if (!t.get("diameter")) p.fail(&t, path + ".diameter", "", "missing; required: > 0 (m)");
+      ps.diameter = p.number(t, path, "diameter", 0.0, positive);
+      ps.position = p.vec2(t, path, "position", {}, true);
+      ps.velocity = p.vec2(t, path, "velocity", {});
+      ps.omega = p.number(t, path, "omega", 0.0, any_real);
+      s.particles.push_back(ps);
+    }
+  }
+  if (const toml::node* n = root.get("walls")) {
+    const toml::array* a = n->as_array();
+    if (!a || !a->is_array_of_tables())
+      p.fail(n, "walls", Parser::text(*n), "must be an array of tables [[walls]]");
+    for (std::size_t k = 0; k < a->size(); ++k) {
+      const toml::table& t = *(*a)[k].as_table();
+      const std::string path = "walls[" + std::to_string(k) + "]";
+      const std::string type = p.string(t, path, "type", "");
+      Wall w;
+      if (type == "plane") {
+        p.keys(t, path, {"type", "point", "normal"});
+        w.kind = Wall::Kind::plane;
+        w.p = p.vec2(t, path, "point", {}, true);
+        w.n = p.vec2(t, path, "normal", {}, true);
+        const double len = std::sqrt(dot(w.n, w.n));
+        // A unit normal to 1e-9: the force direction is the normal itself, not a
+        // renormalised one, so that axis-aligned walls are exact.
+        if (!(std::fabs(len - 1.0) <= 1e-9))
+          p.fail(t.get("normal"), path + ".normal", Parser::text(*t.get("normal")),
+                 "must be a unit vector (length 1 within 1e-9; this one has length " +
+                     shortest(len) + ")");
+      } else if (type == "segment") {
+        p.keys(t, path, {"type", "from", "to"});
+        w.kind = Wall::Kind::segment;
+        w.a = p.vec2(t, path, "from", {}, true);
+        w.b = p.vec2(t, path, "to", {}, true);
+        if (w.a.x == w.b.x && w.a.z == w.b.z)
+          p.fail(t.get("to"), path + ".to", Parser::text(*t.get("to")),
+                 "must differ from 'from' (a segment of zero length)");
+      } else {
+        p.fail(t.get("type") ? t.get("type") : &t, path + ".type",
+               t.get("type") ? Parser::text(*t.get("type")) : "",
+               "must be \"plane\" or \"segment\"");
+      }
+      s.walls.push_back(w);
+    }
+  }
+  validate(s);
+  return s;
+}
+
+Scene load_scene(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw SceneError(path + ": cannot open the scene file");
+  std::ostringstream os;
+  os << in.rdbuf();
+  return parse_scene(os.str(), path);
+}
+
+void validate(const Scene& s) {
+  auto fail = [&](const std::string& what) { throw SceneError(s.file + ": " + what); };
+  if (!(s.dt > 0.0) || !std::isfinite(s.dt)) fail("time.dt = " + shortest(s.dt) + ": must be > 0");
+  if (s.every_steps < 1) fail("output.every_steps = 0: must be an integer >= 1");
+  if (s.particles.empty()) return;
+  // Initial overlaps: pairs (through the cell grid) and walls.
+  std::vector<double> x, z, r;
+  std::vector<std::uint32_t> id;
+  for (std::size_t k = 0; k < s.particles.size(); ++k) {
+    x.push_back(s.particles[k].position.x);
+    z.push_back(s.particles[k].position.z);
+    r.push_back(0.5 * s.particles[k].diameter);
+    id.push_back(std::uint32_t(k));
+  }
+  double rmax = 0.0;
+  for (double v : r) rmax = std::max(rmax, v);
+  CellGrid grid;
+  grid.build(x, z, 2.0 * rmax);
+  std::vector<std::uint64_t> keys;
+  grid.candidate_pairs(x, z, r, id, 0.0, keys);
+  std::sort(keys.begin(), keys.end());
+  for (auto key : keys) {
+    const auto i = std::size_t(key >> 32), j = std::size_t(key & 0xffffffffu);
+    const double dist = std::hypot(x[i] - x[j], z[i] - z[j]);
+    const double overlap = r[i] + r[j] - dist;
+    const double ratio = overlap / std::min(r[i], r[j]);
+    if (ratio > s.initial_overlap_max)
+      fail("particles[" + std::to_string(i) + "] and particles[" + std::to_string(j) +
+           "] overlap by " + shortest(overlap) + " m = " + shortest(ratio) +
+           " of the smaller radius: allowed at most checks.initial_overlap_max = " +
+           shortest(s.initial_overlap_max));
+  }
+  for (std::size_t w = 0; w < s.walls.size(); ++w) {
+    const Wall& wall = s.walls[w];
+    for (std::size_t k = 0; k < x.size(); ++k) {
+      const Vec2 c{x[k], z[k]};
+      double dist;
+      if (wall.kind == Wall::Kind::plane) {
+        dist = dot(c - wall.p, wall.n);
+      } else {
+        const Vec2 ab = wall.b - wall.a;
+        double t = std::clamp(dot(c - wall.a, ab) / dot(ab, ab), 0.0, 1.0);
+        const Vec2 d = c - (wall.a + t * ab);
+        dist = std::sqrt(dot(d, d));
+      }
+      const double ratio = (r[k] - dist) / r[k];
+      if (ratio > s.initial_overlap_max)
+        fail("particles[" + std::to_string(k) + "] overlaps walls[" + std::to_string(w) + "] by " +
+             shortest(r[k] - dist) + " m = " + shortest(ratio) +
+             " of its radius: allowed at most checks.initial_overlap_max = " +
+             shortest(s.initial_overlap_max) +
+             (dist <= 0.0 ? " (its centre is behind the wall)" : ""));
+    }
+  }
+}
+
+std::string Scene::resolved_toml() const {
+  std::ostringstream o;
+  auto v2 = [](Vec2 v) {
+    std::string s = "[";
+    s.append(fmt(v.x)).append(", ").append(fmt(v.z)).append("]");
+    return s;
+  };
+  o << "model = \"" << model << "\"\n";
+  o << "[material]\ndensity = " << fmt(material.density)
+    << "\nyoungs_modulus = " << fmt(material.youngs_modulus)
+    << "\npoisson_ratio = " << fmt(material.poisson_ratio)
+    << "\nrestitution = " << fmt(material.restitution) << "\nfriction = " << fmt(material.friction)
+    << "\n";
+  o << "[contact]\nlimit_force = " << (limit_force ? "true" : "false")
+    << "\ntangential_damping = " << (tangential_damping ? "true" : "false") << "\n";
+  o << "[time]\ndt = " << fmt(dt) << "\nsteps = " << steps << "\n";
+  o << "[gravity]\ng = " << v2(gravity) << "\n";
+  o << "[output]\ntrajectory = \"" << trajectory << "\"\nevery_steps = " << every_steps << "\n";
+  o << "[neighbour]\nskin = " << fmt(skin_ratio)
+    << "\nrebuild_every_step = " << (rebuild_every_step ? "true" : "false")
+    << "\nsort_every = " << sort_every << "\n";
+  o << "[checks]\ninitial_overlap_max = " << fmt(initial_overlap_max)
+    << "\nmax_overlap = " << fmt(max_overlap_ratio) << "\n";
+  for (const auto& p : particles)
+    o << "[[particles]]\ndiameter = " << fmt(p.diameter) << "\nposition = " << v2(p.position)
+      << "\nvelocity = " << v2(p.velocity) << "\nomega = " << fmt(p.omega) << "\n";
+  for (const auto& w : walls) {
+    if (w.kind == Wall::Kind::plane)
+      o << "[[walls]]\ntype = \"plane\"\npoint = " << v2(w.p) << "\nnormal = " << v2(w.n) << "\n";
+    else
+      o << "[[walls]]\ntype = \"segment\"\nfrom = " << v2(w.a) << "\nto = " << v2(w.b) << "\n";
+  }
+  return o.str();
+}
+
+} // namespace silo

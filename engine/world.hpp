@@ -1,0 +1,83 @@
+#pragma once
+// The simulated world: particles, walls, contact history, neighbour structure, and the step.
+// Policy (what to run, when to record) lives in the caller; the arithmetic lives in kernels/.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "cell_grid.hpp"
+#include "contact_list.hpp"
+#include "material.hpp"
+#include "particles.hpp"
+
+namespace silo {
+
+struct WorldConfig {
+  ContactLaw pair_law;
+  ContactLaw wall_law;
+  Vec2 gravity;                    // m/s^2
+  double dt = 1e-5;                // s
+  double skin = 0.0;               // m: candidate pairs are those within R_i + R_j + skin
+  bool rebuild_every_step = false; // otherwise when a particle moved more than skin/2
+  double max_overlap_ratio = 0.5;  // delta / R beyond this is a numerical failure
+};
+
+// What went wrong in a step, if anything. The state is left as it was computed.
+struct StepFailure {
+  bool failed = false;
+  std::string what;
+};
+
+class World {
+public:
+  World(Particles particles, std::vector<Wall> walls, const WorldConfig& config);
+
+  // The start-up force evaluation at the initial positions, without shear update (LIGGGHTS'
+  // run set-up). Call once before the first step of a new run.
+  StepFailure setup_forces();
+
+  // One kick-drift-kick step with a force evaluation at the new positions.
+  StepFailure step();
+
+  // Puts the particles in the order given (new[k] = old[order[k]]); every per-particle array,
+  // including the wall histories, follows. Results do not depend on the order.
+  void permute(std::span<const std::uint32_t> order);
+  // Sorts the particles along the cell grid for locality.
+  void sort_by_cells();
+
+  const Particles& particles() const { return p_; }
+  const std::vector<Wall>& walls() const { return walls_; }
+  const WorldConfig& config() const { return config_; }
+  std::uint64_t step_count() const { return step_; }
+  double time() const { return double(step_) * config_.dt; }
+  std::uint64_t contacts() const { return contacts_; }
+  double max_overlap_ratio() const { return max_overlap_; }
+  std::uint64_t neighbour_builds() const { return builds_; }
+  // Wall shear of particle at memory index i against wall w.
+  Vec2 wall_shear(std::size_t w, std::size_t i) const { return {wsx_[w][i], wsz_[w][i]}; }
+  const ContactList& pairs() const { return pairs_; }
+  // Forgets every tangential history (tests use it to show that the history matters).
+  void clear_shear_history();
+
+  double kinetic_energy() const; // translational + rotational, J
+
+private:
+  void rebuild_neighbours();
+  bool needs_rebuild() const;
+  StepFailure compute_forces(bool update_shear);
+
+  Particles p_;
+  std::vector<Wall> walls_;
+  WorldConfig config_;
+  ContactList pairs_;
+  CellGrid grid_;
+  std::vector<std::vector<double>> wsx_, wsz_;
+  std::vector<double> x_built_, z_built_;
+  std::vector<std::uint32_t> index_of_id_;
+  std::vector<std::uint64_t> keys_;
+  double max_radius_ = 0.0;
+  std::uint64_t step_ = 0, contacts_ = 0, builds_ = 0;
+  double max_overlap_ = 0.0;
+};
+
+} // namespace silo

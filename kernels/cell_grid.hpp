@@ -1,0 +1,40 @@
+#pragma once
+// A uniform cell grid over the particles' bounding box, built by a counting sort, and the
+// candidate-pair search over it. Cells are at least as large as the interaction range, so a
+// particle's partners lie in its own cell or the eight around it.
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace silo {
+
+class CellGrid {
+public:
+  // Bins the particles (memory indices) into cells of side >= cell_size. The grid never has
+  // more than max_cells cells: a spread-out (for example exploding) system gets larger cells.
+  void build(std::span<const double> x, std::span<const double> z, double cell_size,
+             std::size_t max_cells = std::size_t(1) << 22);
+
+  // Appends the pairs whose centre distance is below R_i + R_j + skin, each as the key
+  // (lo << 32) | hi of their stable ids lo < hi. The keys come unsorted.
+  void candidate_pairs(std::span<const double> x, std::span<const double> z,
+                       std::span<const double> radius, std::span<const std::uint32_t> id,
+                       double skin, std::vector<std::uint64_t>& keys) const;
+
+  // Memory indices in cell order (within a cell, in memory order): a permutation that puts
+  // spatial neighbours near each other in memory.
+  std::span<const std::uint32_t> cell_order() const { return order_; }
+
+private:
+  double x0_ = 0.0, z0_ = 0.0, inv_cell_ = 1.0;
+  std::int64_t nx_ = 1, nz_ = 1;
+  std::vector<std::uint32_t> start_; // nx*nz + 1 offsets into order_
+  std::vector<std::uint32_t> order_;
+  std::vector<std::uint32_t> cell_of_;
+};
+
+inline std::uint64_t pair_key(std::uint32_t id_a, std::uint32_t id_b) {
+  return id_a < id_b ? (std::uint64_t(id_a) << 32) | id_b : (std::uint64_t(id_b) << 32) | id_a;
+}
+
+} // namespace silo

@@ -1,0 +1,121 @@
+#include "contact_kernels.hpp"
+
+#include <cmath>
+#include <limits>
+
+#include "contact_test.hpp"
+#include "hertz_mindlin.hpp"
+
+namespace silo {
+
+ContactStats pair_forces(const ContactLaw& law, const PlanarState& p, PairListView list,
+                         const PlanarForces& f, double dt, bool update_shear) {
+  ContactStats stats;
+  const std::size_t n = list.i.size();
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::uint32_t i = list.i[k], j = list.j[k];
+    const Vec2 d{p.x[i] - p.x[j], p.z[i] - p.z[j]};
+    const double ri = p.radius[i], rj = p.radius[j];
+    const double radsum = ri + rj;
+    if (!in_contact(d.x, d.z, radsum)) {
+      list.sx[k] = 0.0; // the history is forgotten when the pair stops overlapping
+      list.sz[k] = 0.0;
+      continue;
+    }
+    const double r = std::sqrt(dot(d, d));
+    const double rinv = 1.0 / r;
+    const double delta = radsum - r;
+    const double r_star = ri * rj / (ri + rj);
+    const double mi = p.mass[i], mj = p.mass[j];
+    const double m_star = mi * mj / (mi + mj);
+    const double ci = ri - 0.5 * delta, cj = rj - 0.5 * delta;
+    const Vec2 v_rel{p.vx[i] - p.vx[j], p.vz[i] - p.vz[j]};
+    const double w_lever = ci * p.w[i] + cj * p.w[j];
+    Vec2 shear{list.sx[k], list.sz[k]};
+    const auto c = hertz_mindlin<Vec2, double>(law, r_star, m_star, d, rinv, delta, v_rel, w_lever,
+                                               shear, update_shear, dt);
+    list.sx[k] = shear.x;
+    list.sz[k] = shear.z;
+    f.fx[i] += c.force.x;
+    f.fz[i] += c.force.z;
+    f.fx[j] += -c.force.x;
+    f.fz[j] += -c.force.z;
+    f.t[i] += -ci * c.n_cross_ft;
+    f.t[j] += -cj * c.n_cross_ft;
+    ++stats.contacts;
+    const double ratio = delta / std::fmin(ri, rj);
+    if (!(ratio <= stats.max_overlap_ratio)) stats.max_overlap_ratio = ratio;
+  }
+  return stats;
+}
+
+namespace {
+
+// Contact of a sphere (centre x, radius R) with a wall: d points from the wall's contact
+// point to the centre, r = |d|. Returns false when there is no contact.
+struct WallContact {
+  Vec2 d;
+  double r;
+};
+
+inline bool wall_contact(const Wall& wall, Vec2 x, double radius, WallContact& out) {
+  if (wall.kind == Wall::Kind::plane) {
+    const double dist = dot(x - wall.p, wall.n);
+    if (!(dist < radius)) return false;
+    out = {dist * wall.n, dist};
+    return true;
+  }
+  // Segment: the closest point of a-b to x; past either end that is the end point itself, so
+  // an edge acts as a point contact (a cap), and the normal turns continuously around it.
+  const Vec2 ab = wall.b - wall.a;
+  double s = dot(x - wall.a, ab) / dot(ab, ab);
+  s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
+  const Vec2 c = wall.a + s * ab;
+  const Vec2 d = x - c;
+  const double rsq = dot(d, d);
+  if (!(rsq < radius * radius)) return false;
+  out = {d, std::sqrt(rsq)};
+  return true;
+}
+
+} // namespace
+
+ContactStats wall_forces(const ContactLaw& law, const Wall& wall, const PlanarState& p,
+                         std::span<double> sx, std::span<double> sz, const PlanarForces& f,
+                         double dt, bool update_shear) {
+  ContactStats stats;
+  const std::size_t n = p.x.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const double ri = p.radius[i];
+    WallContact wc;
+    if (!wall_contact(wall, Vec2{p.x[i], p.z[i]}, ri, wc)) {
+      sx[i] = 0.0;
+      sz[i] = 0.0;
+      continue;
+    }
+    ++stats.contacts;
+    if (!(wc.r > 0.0)) {
+      // The centre reached or crossed the wall: no normal is defined. This is a numerical
+      // failure (the engine stops on it), never a force.
+      stats.max_overlap_ratio = std::numeric_limits<double>::infinity();
+      continue;
+    }
+    const double rinv = 1.0 / wc.r;
+    const double delta = ri - wc.r;
+    const double ci = ri - 0.5 * delta;
+    Vec2 shear{sx[i], sz[i]};
+    const auto c =
+        hertz_mindlin<Vec2, double>(law, ri, p.mass[i], wc.d, rinv, delta, Vec2{p.vx[i], p.vz[i]},
+                                    ci * p.w[i], shear, update_shear, dt);
+    sx[i] = shear.x;
+    sz[i] = shear.z;
+    f.fx[i] += c.force.x;
+    f.fz[i] += c.force.z;
+    f.t[i] += -ci * c.n_cross_ft;
+    const double ratio = delta / ri;
+    if (!(ratio <= stats.max_overlap_ratio)) stats.max_overlap_ratio = ratio;
+  }
+  return stats;
+}
+
+} // namespace silo

@@ -1,0 +1,22 @@
+#pragma once
+// Force kernels over spans: pair contacts from a candidate list, then particle-wall contacts.
+// Scalar reference implementations; they are the specification the SIMD twins must match.
+#include <span>
+
+#include "material.hpp"
+#include "particle_view.hpp"
+
+namespace silo {
+
+// Adds the pair contact forces of every overlapping candidate to f, in list order (the list is
+// sorted by stable particle ids, so each particle sums its forces in an order that does not
+// depend on memory layout). Zeroes the shear of candidates that do not overlap.
+ContactStats pair_forces(const ContactLaw& law, const PlanarState& p, PairListView list,
+                         const PlanarForces& f, double dt, bool update_shear);
+
+// Adds the forces of one wall on every particle; sx, sz are that wall's per-particle shear.
+ContactStats wall_forces(const ContactLaw& law, const Wall& wall, const PlanarState& p,
+                         std::span<double> sx, std::span<double> sz, const PlanarForces& f,
+                         double dt, bool update_shear);
+
+} // namespace silo

@@ -1,0 +1,31 @@
+#include "integrate.hpp"
+
+namespace silo {
+
+void kick(const PlanarState& p, const PlanarForces& f, Vec2 gravity, double dt) {
+  const double dtf = 0.5 * dt;
+  const double dtf_rotate = dtf / 0.4; // 1 / (2/5): sphere inertia
+  const std::size_t n = p.x.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const double m = p.mass[i];
+    const double r = p.radius[i];
+    // LIGGGHTS adds gravity to the force array (fix gravity: f += m g) after the contacts.
+    const double fx = f.fx[i] + m * gravity.x;
+    const double fz = f.fz[i] + m * gravity.z;
+    const double dtfm = dtf / m;
+    p.vx[i] += dtfm * fx;
+    p.vz[i] += dtfm * fz;
+    const double dti_rotate = dtf_rotate / (r * r * m);
+    p.w[i] += dti_rotate * f.t[i];
+  }
+}
+
+void drift(const PlanarState& p, double dt) {
+  const std::size_t n = p.x.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    p.x[i] += dt * p.vx[i];
+    p.z[i] += dt * p.vz[i];
+  }
+}
+
+} // namespace silo

@@ -1,0 +1,92 @@
+// Segment walls: the interior acts as a plane, an end acts as a point contact (a cap) whose
+// normal points from the end point to the centre. A wall contact uses R* = R_i, m* = m_i.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <numbers>
+
+#include "collide.hpp"
+#include "contact_kernels.hpp"
+
+using namespace silo;
+
+namespace {
+
+// One force evaluation of a sphere at (x, z) at rest against a wall.
+Vec2 wall_force(const Wall& wall, double x, double z, double* torque = nullptr) {
+  std::vector<double> px{x}, pz{z}, vx{0.0}, vz{0.0}, w{0.0}, r{0.5e-3},
+      m{sphere_mass(0.5e-3, 2500)};
+  std::vector<double> fx{0.0}, fz{0.0}, t{0.0}, sx{0.0}, sz{0.0};
+  PlanarState s{px, pz, vx, vz, w, r, m};
+  PlanarForces f{fx, fz, t};
+  wall_forces(mix(Material{}, Material{}), wall, s, sx, sz, f, 1e-5, true);
+  if (torque) *torque = t[0];
+  return {fx[0], fz[0]};
+}
+
+} // namespace
+
+TEST_CASE("a segment's interior pushes like a plane", "[walls]") {
+  const Wall seg{Wall::Kind::segment, {}, {}, {-0.01, 0.0}, {0.01, 0.0}};
+  const Wall plane{Wall::Kind::plane, {0.0, 0.0}, {0.0, 1.0}, {}, {}};
+  const Vec2 a = wall_force(seg, 0.003, 0.49e-3), b = wall_force(plane, 0.003, 0.49e-3);
+  CHECK(std::fabs(a.x) < 1e-12 * a.z); // the closest point is computed, not exact
+  CHECK(a.z > 0.0);
+  CHECK(a.z == Approx(b.z).epsilon(1e-14));
+  // From below, a segment pushes down (it is two-sided); a plane is one-sided.
+  CHECK(wall_force(seg, 0.003, -0.49e-3).z == Approx(-b.z).epsilon(1e-14));
+}
+
+TEST_CASE("a segment's end is a point contact along the line to the centre", "[walls]") {
+  const Wall seg{Wall::Kind::segment, {}, {}, {-0.01, 0.0}, {0.0, 0.0}};
+  // Centre at 45 degrees beyond the end (0, 0), at distance 0.49 mm: the force is along
+  // (1, 1)/sqrt(2), with the magnitude of a plane contact at the same overlap.
+  const double dist = 0.49e-3, c = dist / std::sqrt(2.0);
+  double torque = 1.0;
+  const Vec2 f = wall_force(seg, c, c, &torque);
+  const Vec2 plane = wall_force({Wall::Kind::plane, {0.0, 0.0}, {0.0, 1.0}, {}, {}}, 0.0, dist);
+  CHECK(f.x == Approx(f.z).epsilon(1e-12));
+  CHECK(std::hypot(f.x, f.z) == Approx(plane.z).epsilon(1e-12));
+  CHECK(torque == 0.0); // at rest: no tangential force
+  // Beyond the reach of the end: nothing.
+  CHECK(wall_force(seg, 0.36e-3, 0.36e-3).x == 0.0);
+}
+
+TEST_CASE("a head-on hit on a segment end has the restitution of a plane wall", "[walls]") {
+  // The same collision as the table's wall case (v = 0.5 m/s, dt = 1e-5), once against a
+  // plane and once against the end of a segment lying along the direction of motion: the
+  // arithmetic is the same, so are the numbers.
+  for (double v : {0.1, 0.5}) {
+    Scene plane = test::collision_scene(true, v, 1e-5, 0.3, 0.5);
+    Scene cap = plane;
+    cap.walls = {{Wall::Kind::segment, {}, {}, {-0.01, 0.0}, {0.0, 0.0}}};
+    const auto a = test::collide(plane), b = test::collide(cap);
+    CHECK(a.steps_in_contact == b.steps_in_contact);
+    CHECK(b.e_eff == Approx(a.e_eff).epsilon(1e-12));
+  }
+}
+
+TEST_CASE("a sphere rolls off a segment end and falls", "[walls]") {
+  // Rolling along a ledge and over its end: the contact normal turns around the end point
+  // continuously, the sphere tips over and drops below the ledge, no spurious impulse.
+  Scene s;
+  s.dt = 1e-5;
+  s.gravity = {0.0, -9.81};
+  s.sort_every = 0;
+  s.walls = {{Wall::Kind::segment, {}, {}, {-0.02, 0.0}, {0.0, 0.0}}};
+  const double R = 0.5e-3;
+  s.particles.push_back({2 * R, {-3e-3, R - 1e-7}, {0.05, 0.0}, 0.05 / R});
+  World w = make_world(s);
+  w.setup_forces();
+  double max_speed = 0;
+  for (int k = 0; k < 30000; ++k) {
+    w.step();
+    const auto& p = w.particles();
+    max_speed = std::fmax(max_speed, std::hypot(p.vx[0], p.vz[0]));
+  }
+  const auto& p = w.particles();
+  CHECK(p.z[0] < -2 * R);
+  CHECK(p.x[0] > 0.0);
+  // Energy bound: it cannot be faster than a free fall from its height plus its speed.
+  CHECK(max_speed <= std::sqrt(0.05 * 0.05 + 2 * 9.81 * (R - p.z[0])) * 1.0001);
+}
