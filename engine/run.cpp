@@ -8,22 +8,21 @@ namespace silo {
 
 World make_world(const Scene& s) {
   Particles p;
-  double dmax = 0.0;
   for (std::size_t k = 0; k < s.particles.size(); ++k) {
     const auto& ps = s.particles[k];
     const double r = 0.5 * ps.diameter;
     p.add(std::uint32_t(k), ps.position.x, ps.position.z, ps.velocity.x, ps.velocity.z, ps.omega, r,
           sphere_mass(r, s.material.density));
-    dmax = std::max(dmax, ps.diameter);
   }
   WorldConfig c;
   c.pair_law = mix(s.material, s.material);
   c.pair_law.limit_force = s.limit_force;
   c.pair_law.tangential_damping = s.tangential_damping;
+  c.pair_law.keep_shear_until_rebuild = s.keep_shear_until_rebuild;
   c.wall_law = c.pair_law; // walls are of the particles' material
   c.gravity = s.gravity;
   c.dt = s.dt;
-  c.skin = s.skin_ratio * dmax;
+  c.skin = s.resolved_skin();
   c.rebuild_every_step = s.rebuild_every_step;
   c.max_overlap_ratio = s.max_overlap_ratio;
   return World(std::move(p), s.walls, c);

@@ -188,7 +188,13 @@ Scene parse_scene(const std::string& text, const std::string& name) {
     mat.friction = p.number(*m, "material", "friction", mat.friction, non_negative);
   }
   if (auto* c = p.table(root, "", "contact")) {
-    p.keys(*c, "contact", {"limit_force", "tangential_damping"});
+    p.keys(*c, "contact", {"limit_force", "tangential_damping", "separated_shear"});
+    const std::string mode = p.string(*c, "contact", "separated_shear", "forget");
+    if (mode != "forget" && mode != "keep_until_rebuild")
+      p.fail(c->get("separated_shear"), "contact.separated_shear", "\"" + mode + "\"",
+             "must be \"forget\" (the specification) or \"keep_until_rebuild\" (LIGGGHTS 3.8 "
+             "default behaviour)");
+    s.keep_shear_until_rebuild = mode == "keep_until_rebuild";
     s.limit_force = p.boolean(*c, "contact", "limit_force", s.limit_force);
     s.tangential_damping = p.boolean(*c, "contact", "tangential_damping", s.tangential_damping);
   }
@@ -208,7 +214,7 @@ Scene parse_scene(const std::string& text, const std::string& name) {
   }
   if (auto* nb = p.table(root, "", "neighbour")) {
     p.keys(*nb, "neighbour", {"skin", "rebuild_every_step", "sort_every"});
-    s.skin_ratio = p.number(*nb, "neighbour", "skin", s.skin_ratio, Range{0.0, 10.0, true, true});
+    s.skin = p.number(*nb, "neighbour", "skin", s.skin, non_negative);
     s.rebuild_every_step = p.boolean(*nb, "neighbour", "rebuild_every_step", s.rebuild_every_step);
     s.sort_every = p.count(*nb, "neighbour", "sort_every", s.sort_every, 0);
   }
@@ -341,6 +347,13 @@ void validate(const Scene& s) {
   }
 }
 
+double Scene::resolved_skin() const {
+  if (skin >= 0.0) return skin;
+  double dmax = 0.0;
+  for (const auto& p : particles) dmax = std::max(dmax, p.diameter);
+  return 0.1 * dmax;
+}
+
 std::string Scene::resolved_toml() const {
   std::ostringstream o;
   auto v2 = [](Vec2 v) {
@@ -355,11 +368,13 @@ std::string Scene::resolved_toml() const {
     << "\nrestitution = " << fmt(material.restitution) << "\nfriction = " << fmt(material.friction)
     << "\n";
   o << "[contact]\nlimit_force = " << (limit_force ? "true" : "false")
-    << "\ntangential_damping = " << (tangential_damping ? "true" : "false") << "\n";
+    << "\ntangential_damping = " << (tangential_damping ? "true" : "false")
+    << "\nseparated_shear = \"" << (keep_shear_until_rebuild ? "keep_until_rebuild" : "forget")
+    << "\"\n";
   o << "[time]\ndt = " << fmt(dt) << "\nsteps = " << steps << "\n";
   o << "[gravity]\ng = " << v2(gravity) << "\n";
   o << "[output]\ntrajectory = \"" << trajectory << "\"\nevery_steps = " << every_steps << "\n";
-  o << "[neighbour]\nskin = " << fmt(skin_ratio)
+  o << "[neighbour]\nskin = " << fmt(resolved_skin())
     << "\nrebuild_every_step = " << (rebuild_every_step ? "true" : "false")
     << "\nsort_every = " << sort_every << "\n";
   o << "[checks]\ninitial_overlap_max = " << fmt(initial_overlap_max)

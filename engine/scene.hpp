@@ -30,12 +30,13 @@ struct Scene {
   Material material;
   bool limit_force = false;
   bool tangential_damping = true;
+  bool keep_shear_until_rebuild = false; // contact.separated_shear = "keep_until_rebuild"
   double dt = 1e-5;
   std::uint64_t steps = 0;
   Vec2 gravity{0.0, -9.81};
   std::string trajectory = "traj.bin";
   std::uint64_t every_steps = 1;
-  double skin_ratio = 0.1; // skin as a fraction of the largest diameter
+  double skin = -1.0; // m; negative: 0.1 of the largest diameter
   bool rebuild_every_step = false;
   std::uint64_t sort_every = 1000;   // steps between reorderings along the cell grid; 0: never
   double initial_overlap_max = 0.01; // largest initial overlap, fraction of the smaller radius
@@ -45,6 +46,8 @@ struct Scene {
 
   // The scene after defaults and overrides, as TOML text (stored in the trajectory header).
   std::string resolved_toml() const;
+  // The neighbour skin in m (the default when none is given).
+  double resolved_skin() const;
 };
 
 // Reads and validates a scene file. Throws SceneError.

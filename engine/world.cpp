@@ -47,6 +47,7 @@ void World::rebuild_neighbours() {
   grid_.candidate_pairs(p_.x, p_.z, p_.radius, p_.id, config_.skin, keys_);
   std::sort(keys_.begin(), keys_.end());
   pairs_.rebuild(keys_, index_of_id_);
+  forget_separated(p_.state(), pairs_.view());
   x_built_ = p_.x;
   z_built_ = p_.z;
   ++builds_;

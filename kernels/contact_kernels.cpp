@@ -18,8 +18,10 @@ ContactStats pair_forces(const ContactLaw& law, const PlanarState& p, PairListVi
     const double ri = p.radius[i], rj = p.radius[j];
     const double radsum = ri + rj;
     if (!in_contact(d.x, d.z, radsum)) {
-      list.sx[k] = 0.0; // the history is forgotten when the pair stops overlapping
-      list.sz[k] = 0.0;
+      if (!law.keep_shear_until_rebuild) {
+        list.sx[k] = 0.0; // the history is forgotten when the pair stops overlapping
+        list.sz[k] = 0.0;
+      }
       continue;
     }
     const double r = std::sqrt(dot(d, d));
@@ -47,6 +49,14 @@ ContactStats pair_forces(const ContactLaw& law, const PlanarState& p, PairListVi
     if (!(ratio <= stats.max_overlap_ratio)) stats.max_overlap_ratio = ratio;
   }
   return stats;
+}
+
+void forget_separated(const PlanarState& p, PairListView list) {
+  for (std::size_t k = 0; k < list.i.size(); ++k) {
+    const std::uint32_t i = list.i[k], j = list.j[k];
+    if (!in_contact(p.x[i] - p.x[j], p.z[i] - p.z[j], p.radius[i] + p.radius[j]))
+      list.sx[k] = 0.0, list.sz[k] = 0.0;
+  }
 }
 
 namespace {

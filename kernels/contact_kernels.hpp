@@ -14,6 +14,10 @@ namespace silo {
 ContactStats pair_forces(const ContactLaw& law, const PlanarState& p, PairListView list,
                          const PlanarForces& f, double dt, bool update_shear);
 
+// Zeroes the shear of every candidate pair that does not overlap (done at each rebuild; it
+// only matters with ContactLaw::keep_shear_until_rebuild).
+void forget_separated(const PlanarState& p, PairListView list);
+
 // Adds the forces of one wall on every particle; sx, sz are that wall's per-particle shear.
 ContactStats wall_forces(const ContactLaw& law, const Wall& wall, const PlanarState& p,
                          std::span<double> sx, std::span<double> sz, const PlanarForces& f,

@@ -22,6 +22,11 @@ struct ContactLaw {
   double mu = 0.0;                // Coulomb friction coefficient
   bool limit_force = false;       // F_n = max(F_n, 0); LIGGGHTS default off
   bool tangential_damping = true; // gamma_t on the sticking branch; LIGGGHTS default on
+  // false (the specification): a pair forgets its shear as soon as it stops overlapping.
+  // true: it keeps it until the next candidate-list rebuild at which it is apart, which is
+  // what LIGGGHTS 3.8 does with its default contactDistanceFactor (see
+  // docs/contact-model.md, "LIGGGHTS keeps the shear of separated pairs").
+  bool keep_shear_until_rebuild = false;
 };
 
 // 1/Y* = (1-nu_i^2)/Y_i + (1-nu_j^2)/Y_j ; 1/G* = 2(2-nu_i)(1+nu_i)/Y_i + 2(2-nu_j)(1+nu_j)/Y_j

@@ -75,3 +75,20 @@ TEST_CASE("LIGGGHTS step by step: sliding on a plane wall", "[liggghts]") {
 TEST_CASE("LIGGGHTS step by step: polydisperse pile under gravity", "[liggghts]") {
   compare_case("pile_gravity");
 }
+TEST_CASE("LIGGGHTS step by step: default LIGGGHTS keeps separated shear until a rebuild",
+          "[liggghts]") {
+  compare_case("pile_gravity_liggghts_default");
+}
+
+TEST_CASE("the two history rules really differ on the pile", "[liggghts]") {
+  // Without the emulation the default-LIGGGHTS pile is not reproduced: the test above is not
+  // passing by accident.
+  Scene s = load_scene(test::reference_dir() + "/cases/pile_gravity_liggghts_default.toml");
+  const auto keep = test::simulate(s);
+  s.keep_shear_until_rebuild = false;
+  const auto forget = test::simulate(s);
+  double dev = 0;
+  for (std::size_t k = 0; k < s.particles.size(); ++k)
+    dev = std::max(dev, std::fabs(keep.back().x[k] - forget.back().x[k]));
+  CHECK(dev > 1e-6);
+}
