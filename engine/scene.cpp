@@ -10,6 +10,7 @@
 #include <toml++/toml.h>
 
 #include "cell_grid.hpp"
+#include "wall_geometry.hpp"
 
 namespace silo {
 
@@ -326,16 +327,7 @@ void validate(const Scene& s) {
   for (std::size_t w = 0; w < s.walls.size(); ++w) {
     const Wall& wall = s.walls[w];
     for (std::size_t k = 0; k < x.size(); ++k) {
-      const Vec2 c{x[k], z[k]};
-      double dist;
-      if (wall.kind == Wall::Kind::plane) {
-        dist = dot(c - wall.p, wall.n);
-      } else {
-        const Vec2 ab = wall.b - wall.a;
-        double t = std::clamp(dot(c - wall.a, ab) / dot(ab, ab), 0.0, 1.0);
-        const Vec2 d = c - (wall.a + t * ab);
-        dist = std::sqrt(dot(d, d));
-      }
+      const double dist = wall_contact(wall, Vec2{x[k], z[k]}).r;
       const double ratio = (r[k] - dist) / r[k];
       if (ratio > s.initial_overlap_max)
         fail("particles[" + std::to_string(k) + "] overlaps walls[" + std::to_string(w) + "] by " +

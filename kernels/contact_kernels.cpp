@@ -5,6 +5,7 @@
 
 #include "contact_test.hpp"
 #include "hertz_mindlin.hpp"
+#include "wall_geometry.hpp"
 
 namespace silo {
 
@@ -59,37 +60,6 @@ void forget_separated(const PlanarState& p, PairListView list) {
   }
 }
 
-namespace {
-
-// Contact of a sphere (centre x, radius R) with a wall: d points from the wall's contact
-// point to the centre, r = |d|. Returns false when there is no contact.
-struct WallContact {
-  Vec2 d;
-  double r;
-};
-
-inline bool wall_contact(const Wall& wall, Vec2 x, double radius, WallContact& out) {
-  if (wall.kind == Wall::Kind::plane) {
-    const double dist = dot(x - wall.p, wall.n);
-    if (!(dist < radius)) return false;
-    out = {dist * wall.n, dist};
-    return true;
-  }
-  // Segment: the closest point of a-b to x; past either end that is the end point itself, so
-  // an edge acts as a point contact (a cap), and the normal turns continuously around it.
-  const Vec2 ab = wall.b - wall.a;
-  double s = dot(x - wall.a, ab) / dot(ab, ab);
-  s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
-  const Vec2 c = wall.a + s * ab;
-  const Vec2 d = x - c;
-  const double rsq = dot(d, d);
-  if (!(rsq < radius * radius)) return false;
-  out = {d, std::sqrt(rsq)};
-  return true;
-}
-
-} // namespace
-
 ContactStats wall_forces(const ContactLaw& law, const Wall& wall, const PlanarState& p,
                          std::span<double> sx, std::span<double> sz, const PlanarForces& f,
                          double dt, bool update_shear) {
@@ -97,8 +67,8 @@ ContactStats wall_forces(const ContactLaw& law, const Wall& wall, const PlanarSt
   const std::size_t n = p.x.size();
   for (std::size_t i = 0; i < n; ++i) {
     const double ri = p.radius[i];
-    WallContact wc;
-    if (!wall_contact(wall, Vec2{p.x[i], p.z[i]}, ri, wc)) {
+    const WallContact wc = wall_contact(wall, Vec2{p.x[i], p.z[i]});
+    if (!wall_touches(wall, wc, ri)) {
       sx[i] = 0.0;
       sz[i] = 0.0;
       continue;

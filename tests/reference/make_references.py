@@ -36,25 +36,18 @@ case("unequal_spin", "unequal diameters (0.8 and 1.3 mm), both spinning, grazing
 case("wall_slide_spin", "a back-spinning sphere hits the plane z = 0 at a shallow angle, slides",
      [(1e-3, 0.0, R + 4e-6, 0.5, -0.2, 800.0)], walls=("zlo",), steps=200, mu=0.3,
      box=(-0.01, 0.01, 0.0, 0.01))
-case("pile_gravity", "nine polydisperse spheres dropped into a box of three planes under "
-     "gravity: many simultaneous contacts, sliding and rolling",
-     [(1.0e-3, 1.0e-3, 0.6e-3, 0.0, -0.1, 0.0), (1.1e-3, 2.1e-3, 0.7e-3, 0.05, -0.1, 20.0),
-      (0.9e-3, 3.15e-3, 0.5e-3, -0.05, 0.0, 0.0), (1.0e-3, 1.5e-3, 1.6e-3, 0.1, -0.2, -30.0),
-      (1.2e-3, 2.6e-3, 1.75e-3, -0.1, -0.25, 0.0), (0.95e-3, 3.7e-3, 1.55e-3, 0.0, -0.1, 0.0),
-      (1.0e-3, 1.0e-3, 2.7e-3, 0.0, -0.3, 50.0), (1.05e-3, 2.1e-3, 2.9e-3, 0.02, -0.3, 0.0),
-      (0.85e-3, 3.2e-3, 2.75e-3, -0.2, -0.3, 0.0)],
-     walls=("zlo", "xlo", "xhi"), g=9.81, steps=3000, e=0.5, mu=0.5,
-     box=(0.0, 4.5e-3, 0.0, 0.02))
-
-case("pile_gravity_liggghts_default", "LIGGGHTS defaults (separated pairs keep their shear until a rebuild): nine polydisperse spheres dropped into a box of three planes under "
-     "gravity: many simultaneous contacts, sliding and rolling",
-     [(1.0e-3, 1.0e-3, 0.6e-3, 0.0, -0.1, 0.0), (1.1e-3, 2.1e-3, 0.7e-3, 0.05, -0.1, 20.0),
-      (0.9e-3, 3.15e-3, 0.5e-3, -0.05, 0.0, 0.0), (1.0e-3, 1.5e-3, 1.6e-3, 0.1, -0.2, -30.0),
-      (1.2e-3, 2.6e-3, 1.75e-3, -0.1, -0.25, 0.0), (0.95e-3, 3.7e-3, 1.55e-3, 0.0, -0.1, 0.0),
-      (1.0e-3, 1.0e-3, 2.7e-3, 0.0, -0.3, 50.0), (1.05e-3, 2.1e-3, 2.9e-3, 0.02, -0.3, 0.0),
-      (0.85e-3, 3.2e-3, 2.75e-3, -0.2, -0.3, 0.0)],
-     walls=("zlo", "xlo", "xhi"), g=9.81, steps=3000, e=0.5, mu=0.5,
-     box=(0.0, 4.5e-3, 0.0, 0.02), liggghts_default=True)
+PILE = [(1.0e-3, 1.0e-3, 0.6e-3, 0.0, -0.1, 0.0), (1.1e-3, 2.1e-3, 0.7e-3, 0.05, -0.1, 20.0),
+        (0.9e-3, 3.15e-3, 0.5e-3, -0.05, 0.0, 0.0), (1.0e-3, 1.5e-3, 1.6e-3, 0.1, -0.2, -30.0),
+        (1.2e-3, 2.6e-3, 1.75e-3, -0.1, -0.25, 0.0), (0.95e-3, 3.7e-3, 1.55e-3, 0.0, -0.1, 0.0),
+        (1.0e-3, 1.0e-3, 2.7e-3, 0.0, -0.3, 50.0), (1.05e-3, 2.1e-3, 2.9e-3, 0.02, -0.3, 0.0),
+        (0.85e-3, 3.2e-3, 2.75e-3, -0.2, -0.3, 0.0)]
+PILE_DOC = ("nine polydisperse spheres dropped into a box of three planes under gravity: many "
+            "simultaneous contacts, sliding, rolling and re-contacts")
+for name, default in (("pile_gravity", False), ("pile_gravity_liggghts_default", True)):
+    case(name, PILE_DOC + (" (LIGGGHTS defaults: separated pairs keep their shear until a "
+                           "rebuild)" if default else ""),
+         PILE, walls=("zlo", "xlo", "xhi"), g=9.81, steps=3000, e=0.5, mu=0.5,
+         box=(0.0, 4.5e-3, 0.0, 0.02), liggghts_default=default)
 
 def fmt(v):
     return repr(float(v))
