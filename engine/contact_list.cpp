@@ -1,5 +1,7 @@
 #include "contact_list.hpp"
 
+#include <stdexcept>
+
 namespace silo {
 
 void ContactList::rebuild(const std::vector<std::uint64_t>& new_keys,
@@ -15,6 +17,25 @@ void ContactList::rebuild(const std::vector<std::uint64_t>& new_keys,
   sx_.swap(sx);
   sz_.swap(sz);
   remap(index_of_id);
+}
+
+void ContactList::save(std::FILE* f) const {
+  const std::uint64_t n = key_.size();
+  std::fwrite(&n, sizeof n, 1, f);
+  std::fwrite(key_.data(), sizeof(std::uint64_t), n, f);
+  std::fwrite(sx_.data(), sizeof(double), n, f);
+  std::fwrite(sz_.data(), sizeof(double), n, f);
+}
+
+void ContactList::load(std::FILE* f) {
+  std::uint64_t n = 0;
+  if (std::fread(&n, sizeof n, 1, f) != 1 || n > (std::uint64_t(1) << 36))
+    throw std::runtime_error("the state file is truncated or corrupt");
+  key_.resize(n), sx_.resize(n), sz_.resize(n);
+  if (std::fread(key_.data(), sizeof(std::uint64_t), n, f) != n ||
+      std::fread(sx_.data(), sizeof(double), n, f) != n ||
+      std::fread(sz_.data(), sizeof(double), n, f) != n)
+    throw std::runtime_error("the state file is truncated");
 }
 
 void ContactList::remap(std::span<const std::uint32_t> index_of_id) {

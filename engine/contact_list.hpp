@@ -3,6 +3,7 @@
 // The shear of a pair lives with its key, not with memory positions, so it survives every
 // rebuild of the candidate list and every reordering of the particles.
 #include <cstdint>
+#include <cstdio>
 #include <span>
 #include <vector>
 
@@ -21,6 +22,8 @@ public:
   void remap(std::span<const std::uint32_t> index_of_id);
 
   PairListView view() { return {i_, j_, sx_, sz_}; }
+  void save(std::FILE* f) const;
+  void load(std::FILE* f); // call remap() afterwards
   std::size_t size() const { return key_.size(); }
   std::span<const std::uint64_t> keys() const { return key_; }
   std::span<const double> shear_x() const { return sx_; }

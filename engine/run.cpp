@@ -37,6 +37,7 @@ RunResult run_scene(const Scene& scene, const RunHooks& hooks) {
   h.particles = std::uint32_t(scene.particles.size());
   h.dt = scene.dt;
   h.scene_toml = scene.resolved_toml();
+  h.recordings = {"all"};
   TrajectoryWriter out(scene.trajectory, h);
   auto finish = [&](int code, std::string msg) {
     out.close();

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fstream>
 #include <initializer_list>
+#include <numbers>
 #include <sstream>
 
 #include <toml++/toml.h>
@@ -151,6 +152,63 @@ private:
   std::string name_;
 };
 
+void parse_silo(Parser& p, const toml::table& root, Scene& s) {
+  const toml::table* t = p.table(root, "", "silo");
+  for (const char* key : {"protocol", "record"})
+    if (!t && root.get(key))
+      p.fail(root.get(key), key, "",
+             std::string("needs a [silo] table: [") + key + "] belongs to a silo scene");
+  if (!t) return;
+  if (root.get("particles") || root.get("walls"))
+    p.fail(root.get("particles") ? root.get("particles") : root.get("walls"), "particles", "",
+           "a [silo] scene makes its own particles and walls: remove [[particles]] and "
+           "[[walls]], or remove [silo]");
+  s.is_silo = true;
+  SiloSpec& o = s.silo;
+  p.keys(*t, "silo",
+         {"diameter", "polydispersity", "width_d", "height_d", "outlet_d", "particles"});
+  o.diameter = p.number(*t, "silo", "diameter", o.diameter, positive);
+  o.polydispersity =
+      p.number(*t, "silo", "polydispersity", o.polydispersity, Range{0.0, 0.5, true, false});
+  o.width_d = p.number(*t, "silo", "width_d", o.width_d, Range{2.0, 1e6, true, true});
+  o.height_d = p.number(*t, "silo", "height_d", o.height_d, Range{2.0, 1e6, true, true});
+  o.outlet_d = p.number(*t, "silo", "outlet_d", o.outlet_d, positive);
+  o.particles = std::uint32_t(p.count(*t, "silo", "particles", o.particles, 1));
+  if (const toml::table* q = p.table(root, "", "protocol")) {
+    const std::string P = "protocol";
+    p.keys(*q, P,
+           {"fill_batches", "settle_energy", "max_settle_steps", "reinsert_drop_d",
+            "insert_velocity", "insert_noise", "warmup_steps", "clog_energy", "arch_wait",
+            "arch_max_layers", "seed", "log_every_steps"});
+    o.fill_batches = std::uint32_t(p.count(*q, P, "fill_batches", o.fill_batches, 1));
+    o.settle_energy = p.number(*q, P, "settle_energy", o.settle_energy, positive);
+    o.max_settle_steps = p.count(*q, P, "max_settle_steps", o.max_settle_steps, 1);
+    o.reinsert_drop_d =
+        p.number(*q, P, "reinsert_drop_d", o.reinsert_drop_d, Range{1.0, 1e6, true, true});
+    o.insert_velocity = p.vec2(*q, P, "insert_velocity", o.insert_velocity);
+    o.insert_noise = p.number(*q, P, "insert_noise", o.insert_noise, non_negative);
+    o.warmup_steps = p.count(*q, P, "warmup_steps", o.warmup_steps, 0);
+    o.clog_energy = p.number(*q, P, "clog_energy", o.clog_energy, positive);
+    o.arch_wait = p.number(*q, P, "arch_wait", o.arch_wait, positive);
+    o.arch_max_layers = std::uint32_t(p.count(*q, P, "arch_max_layers", o.arch_max_layers, 1));
+    o.seed = p.count(*q, P, "seed", o.seed, 0);
+    o.log_every_steps = p.count(*q, P, "log_every_steps", o.log_every_steps, 1);
+  }
+  if (const toml::table* r = p.table(root, "", "record")) {
+    const std::string R = "record";
+    p.keys(*r, R,
+           {"consecutive_frames", "stride_steps", "window_d", "roi_margin_d", "average_frames",
+            "average_every_steps", "janssen_every_steps"});
+    o.consecutive_frames = p.count(*r, R, "consecutive_frames", o.consecutive_frames, 0);
+    o.stride_steps = p.count(*r, R, "stride_steps", o.stride_steps, 1);
+    o.window_d = p.number(*r, R, "window_d", o.window_d, non_negative);
+    o.roi_margin_d = p.number(*r, R, "roi_margin_d", o.roi_margin_d, non_negative);
+    o.average_frames = p.count(*r, R, "average_frames", o.average_frames, 0);
+    o.average_every_steps = p.count(*r, R, "average_every_steps", o.average_every_steps, 1);
+    o.janssen_every_steps = p.count(*r, R, "janssen_every_steps", o.janssen_every_steps, 1);
+  }
+}
+
 } // namespace
 
 Scene parse_scene(const std::string& text, const std::string& name) {
@@ -167,7 +225,7 @@ Scene parse_scene(const std::string& text, const std::string& name) {
   s.file = name;
   p.keys(root, "",
          {"model", "material", "contact", "time", "gravity", "output", "neighbour", "checks",
-          "particles", "walls"});
+          "particles", "walls", "silo", "protocol", "record"});
   s.model = p.string(root, "", "model", s.model);
   if (s.model != "planar")
     p.fail(root.get("model"), "model", "\"" + s.model + "\"",
@@ -209,8 +267,9 @@ Scene parse_scene(const std::string& text, const std::string& name) {
     s.gravity = p.vec2(*g, "gravity", "g", s.gravity);
   }
   if (auto* o = p.table(root, "", "output")) {
-    p.keys(*o, "output", {"trajectory", "every_steps"});
+    p.keys(*o, "output", {"trajectory", "every_steps", "dir"});
     s.trajectory = p.string(*o, "output", "trajectory", s.trajectory);
+    s.out_dir = p.string(*o, "output", "dir", s.out_dir);
     s.every_steps = p.count(*o, "output", "every_steps", s.every_steps, 1);
   }
   if (auto* nb = p.table(root, "", "neighbour")) {
@@ -280,6 +339,7 @@ Scene parse_scene(const std::string& text, const std::string& name) {
       s.walls.push_back(w);
     }
   }
+  parse_silo(p, root, s);
   validate(s);
   return s;
 }
@@ -292,10 +352,40 @@ Scene load_scene(const std::string& path) {
   return parse_scene(os.str(), path);
 }
 
+void validate_silo(const Scene& s) {
+  const SiloSpec& o = s.silo;
+  auto fail = [&](const std::string& what) { throw SceneError(s.file + ": " + what); };
+  if (!(o.outlet_d > 0.0 && o.outlet_d < o.width_d))
+    fail("silo.outlet_d = " + shortest(o.outlet_d) + ": must be > 0 and < silo.width_d = " +
+         shortest(o.width_d) + " (the outlet must be narrower than the silo)");
+  if (o.particles < 1) fail("silo.particles = 0: must be an integer >= 1");
+  // Mean cross-section with diameters uniform in d (1 +- p): pi/4 d^2 (1 + p^2/3).
+  const double each = std::numbers::pi / 4 * (1 + o.polydispersity * o.polydispersity / 3);
+  const double area = o.particles * each, capacity = 0.8 * o.width_d * o.height_d;
+  if (area > capacity)
+    fail("silo.particles = " + std::to_string(o.particles) + ": their cross-section " +
+         shortest(area) + " d^2 exceeds 0.8 W H = " + shortest(capacity) +
+         " d^2; this silo takes at most " + std::to_string(std::uint64_t(capacity / each)) +
+         " particles");
+  if (o.fill_batches > o.particles)
+    fail("protocol.fill_batches = " + std::to_string(o.fill_batches) +
+         ": must be at most silo.particles = " + std::to_string(o.particles));
+  const double half = 0.5 * o.window() + o.roi_margin_d;
+  if (half > 0.5 * o.width_d)
+    fail("record.window_d = " + shortest(o.window()) + " with record.roi_margin_d = " +
+         shortest(o.roi_margin_d) + ": the region of interest (" + shortest(2 * half) +
+         " d wide) must fit in the silo width (" + shortest(o.width_d) + " d)");
+  if (o.window() + o.roi_margin_d > o.height_d)
+    fail("record.window_d = " + shortest(o.window()) + " with record.roi_margin_d = " +
+         shortest(o.roi_margin_d) + ": the region of interest must fit below the silo height (" +
+         shortest(o.height_d) + " d)");
+}
+
 void validate(const Scene& s) {
   auto fail = [&](const std::string& what) { throw SceneError(s.file + ": " + what); };
   if (!(s.dt > 0.0) || !std::isfinite(s.dt)) fail("time.dt = " + shortest(s.dt) + ": must be > 0");
   if (s.every_steps < 1) fail("output.every_steps = 0: must be an integer >= 1");
+  if (s.is_silo) validate_silo(s);
   if (s.particles.empty()) return;
   // Initial overlaps: pairs (through the cell grid) and walls.
   std::vector<double> x, z, r;
@@ -341,6 +431,7 @@ void validate(const Scene& s) {
 
 double Scene::resolved_skin() const {
   if (skin >= 0.0) return skin;
+  if (is_silo) return 0.1 * silo.diameter * (1 + silo.polydispersity);
   double dmax = 0.0;
   for (const auto& p : particles) dmax = std::max(dmax, p.diameter);
   return 0.1 * dmax;
@@ -365,12 +456,34 @@ std::string Scene::resolved_toml() const {
     << "\"\n";
   o << "[time]\ndt = " << fmt(dt) << "\nsteps = " << steps << "\n";
   o << "[gravity]\ng = " << v2(gravity) << "\n";
-  o << "[output]\ntrajectory = \"" << trajectory << "\"\nevery_steps = " << every_steps << "\n";
+  o << "[output]\ntrajectory = \"" << trajectory << "\"\nevery_steps = " << every_steps;
+  if (is_silo) o << "\ndir = \"" << out_dir << "\"";
+  o << "\n";
   o << "[neighbour]\nskin = " << fmt(resolved_skin())
     << "\nrebuild_every_step = " << (rebuild_every_step ? "true" : "false")
     << "\nsort_every = " << sort_every << "\n";
   o << "[checks]\ninitial_overlap_max = " << fmt(initial_overlap_max)
     << "\nmax_overlap = " << fmt(max_overlap_ratio) << "\n";
+  if (is_silo) {
+    const SiloSpec& q = silo;
+    o << "[silo]\ndiameter = " << fmt(q.diameter) << "\npolydispersity = " << fmt(q.polydispersity)
+      << "\nwidth_d = " << fmt(q.width_d) << "\nheight_d = " << fmt(q.height_d)
+      << "\noutlet_d = " << fmt(q.outlet_d) << "\nparticles = " << q.particles << "\n";
+    o << "[protocol]\nfill_batches = " << q.fill_batches
+      << "\nsettle_energy = " << fmt(q.settle_energy)
+      << "\nmax_settle_steps = " << q.max_settle_steps
+      << "\nreinsert_drop_d = " << fmt(q.reinsert_drop_d)
+      << "\ninsert_velocity = " << v2(q.insert_velocity)
+      << "\ninsert_noise = " << fmt(q.insert_noise) << "\nwarmup_steps = " << q.warmup_steps
+      << "\nclog_energy = " << fmt(q.clog_energy) << "\narch_wait = " << fmt(q.arch_wait)
+      << "\narch_max_layers = " << q.arch_max_layers << "\nseed = " << q.seed
+      << "\nlog_every_steps = " << q.log_every_steps << "\n";
+    o << "[record]\nconsecutive_frames = " << q.consecutive_frames
+      << "\nstride_steps = " << q.stride_steps << "\nwindow_d = " << fmt(q.window())
+      << "\nroi_margin_d = " << fmt(q.roi_margin_d) << "\naverage_frames = " << q.average_frames
+      << "\naverage_every_steps = " << q.average_every_steps
+      << "\njanssen_every_steps = " << q.janssen_every_steps << "\n";
+  }
   for (const auto& p : particles)
     o << "[[particles]]\ndiameter = " << fmt(p.diameter) << "\nposition = " << v2(p.position)
       << "\nvelocity = " << v2(p.velocity) << "\nomega = " << fmt(p.omega) << "\n";

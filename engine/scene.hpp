@@ -24,6 +24,41 @@ struct ParticleSpec {
   double omega = 0.0;    // rad/s, y component (LIGGGHTS' omegay)
 };
 
+// The silo of the reference study and its protocol (SPEC sections 1 and 4). Geometry in
+// particle diameters (keys ending in _d), everything else in SI units.
+struct SiloSpec {
+  // [silo]
+  double diameter = 1e-3;         // m, mean particle diameter d
+  double polydispersity = 0.0;    // diameters uniform in d (1 - p, 1 + p)
+  double width_d = 50.0;          // W / d
+  double height_d = 100.0;        // H / d
+  double outlet_d = 6.0;          // D / d
+  std::uint32_t particles = 5000; // N
+  // [protocol]
+  std::uint32_t fill_batches = 10;
+  double settle_energy = 1e-10; // J
+  std::uint64_t max_settle_steps = 3000000;
+  double reinsert_drop_d = 4.0;    // re-insert a particle whose centre is this far below the outlet
+  Vec2 insert_velocity{0.0, -0.5}; // m/s
+  double insert_noise = 0.05;      // m/s, uniform +- per component
+  std::uint64_t warmup_steps = 20000;
+  double clog_energy = 1e-10; // J
+  double arch_wait = 0.2;     // s without an exit after an arch removal before the next layer
+  std::uint32_t arch_max_layers = 5;
+  std::uint64_t seed = 1;
+  std::uint64_t log_every_steps = 500;
+  // [record]
+  std::uint64_t consecutive_frames = 2000;
+  std::uint64_t stride_steps = 1;
+  double window_d = 0.0; // observation window side / d; 0: the outlet width
+  double roi_margin_d = 2.0;
+  std::uint64_t average_frames = 100;
+  std::uint64_t average_every_steps = 1000;
+  std::uint64_t janssen_every_steps = 100;
+
+  double window() const { return window_d > 0.0 ? window_d : outlet_d; }
+};
+
 struct Scene {
   std::string file; // where it came from ("" for a built-in scene)
   std::string model = "planar";
@@ -43,6 +78,9 @@ struct Scene {
   double max_overlap_ratio = 0.5;    // overlap / radius that stops a run as a numerical failure
   std::vector<ParticleSpec> particles;
   std::vector<Wall> walls;
+  bool is_silo = false; // a [silo] scene: particles and walls come from the protocol
+  SiloSpec silo;
+  std::string out_dir = "."; // where a silo run writes its outputs
 
   // The scene after defaults and overrides, as TOML text (stored in the trajectory header).
   std::string resolved_toml() const;

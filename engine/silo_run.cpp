@@ -4,9 +4,11 @@
 #include <exception>
 #include <iostream>
 #include <optional>
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
 
+#include "protocol.hpp"
 #include "run.hpp"
 #include "trajectory.hpp"
 
@@ -17,48 +19,48 @@ extern "C" void on_signal(int) {
   stop_requested.store(true);
 }
 
-// The embedded default until the silo protocol lands: a small box of 240 spheres (a
-// triangular lattice with a small jitter) dropped onto its floor, settled for 0.3 s.
+// The embedded default: the quick version of the reference scene (D = 6 d, mu = 0.5, same
+// physics as scenes/reference.toml, a shorter warm-up and recording).
 silo::Scene default_scene() {
   silo::Scene s;
-  s.file = "(built-in default scene)";
-  s.dt = 1e-5;
-  s.steps = 30000;
-  s.every_steps = 1000;
-  const double d = 1e-3, width = 20e-3;
-  std::uint64_t state = 12345;
-  auto jitter = [&]() { // a fixed LCG: the same scene everywhere
-    state = state * 6364136223846793005ull + 1442695040888963407ull;
-    return (double(state >> 11) * 0x1.0p-53 - 0.5) * 0.1 * d;
-  };
-  for (int row = 0; row < 16; ++row)
-    for (int col = 0; col < 15; ++col) {
-      silo::ParticleSpec p;
-      p.diameter = d;
-      p.position = {(col + 1.0 + 0.5 * (row % 2)) * 1.2 * d + jitter(), (row + 1.0) * 1.2 * d};
-      p.velocity = {0.0, -0.1};
-      s.particles.push_back(p);
-    }
-  silo::Wall floor{silo::Wall::Kind::plane, {0, 0}, {0, 1}, {}, {}};
-  silo::Wall left{silo::Wall::Kind::plane, {0, 0}, {1, 0}, {}, {}};
-  silo::Wall right{silo::Wall::Kind::plane, {width, 0}, {-1, 0}, {}, {}};
-  s.walls = {floor, left, right};
+  s.file = "(built-in quick reference scene)";
+  s.is_silo = true;
+  s.out_dir = "runs/quick";
   return s;
 }
 
 } // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"silo_run: a planar Hertz-Mindlin DEM engine (see README.md)"};
+  CLI::App app{"silo_run: a planar Hertz-Mindlin DEM engine and the silo discharge protocol.\n"
+               "Without a scene it runs the quick reference silo (D = 6 d, mu = 0.5) into "
+               "runs/quick. See README.md and docs/scene-format.md."};
   std::string scene_file;
-  std::optional<std::uint64_t> steps, every;
-  std::optional<double> dt;
-  std::optional<std::string> out;
+  std::optional<std::uint64_t> steps, every, particles, seed, checkpoint_every, interrupt_at;
+  std::optional<double> dt, outlet, friction;
+  std::optional<std::string> out, resume, save_packing, from_packing;
+  bool quiet = false;
   app.add_option("scene", scene_file, "scene file (TOML, docs/scene-format.md); none: built-in");
-  app.add_option("--steps", steps, "number of steps (overrides time.steps)");
   app.add_option("--dt", dt, "time step in s (overrides time.dt)");
-  app.add_option("--every", every, "record every N steps (overrides output.every_steps)");
-  app.add_option("--out", out, "trajectory path (overrides output.trajectory)");
+  app.add_option("--out", out,
+                 "silo scenes: output folder (overrides output.dir); explicit scenes: trajectory "
+                 "path (overrides output.trajectory)");
+  app.add_option("--steps", steps, "explicit scenes: number of steps (overrides time.steps)");
+  app.add_option("--every", every, "explicit scenes: record every N steps (output.every_steps)");
+  app.add_option("--outlet", outlet, "silo: outlet width D in particle diameters (silo.outlet_d)");
+  app.add_option("--friction", friction, "friction coefficient mu (material.friction)");
+  app.add_option("--particles", particles, "silo: number of particles N (silo.particles)");
+  app.add_option("--seed", seed, "silo: random seed (protocol.seed)");
+  app.add_option("--checkpoint-every", checkpoint_every, "silo: write a checkpoint every N steps");
+  app.add_option("--resume", resume, "silo: continue the run whose checkpoint is in this folder");
+  app.add_option("--save-packing", save_packing, "silo: save the settled packing to this file");
+  app.add_option("--from-packing", from_packing,
+                 "silo: start from a saved packing (skips fill and settle; outlet, friction, "
+                 "seed, time step and recording may differ)");
+  app.add_option("--interrupt-at-step", interrupt_at,
+                 "testing: act as if SIGINT arrived at this step")
+      ->group("");
+  app.add_flag("--quiet", quiet, "no progress lines");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -66,8 +68,28 @@ int main(int argc, char** argv) {
     return code == 0 ? silo::exit_ok : silo::exit_invalid_input;
   }
   try {
-    silo::Scene scene = scene_file.empty() ? default_scene() : silo::load_scene(scene_file);
+    silo::Scene scene = resume ? silo::scene_of_state_file(*resume + "/checkpoint.bin")
+                        : scene_file.empty() ? default_scene()
+                                             : silo::load_scene(scene_file);
+    if (resume) scene.out_dir = *resume;
+    auto check = [](bool ok, const std::string& what) {
+      if (!ok) throw silo::SceneError(what);
+    };
     if (steps) scene.steps = *steps;
+    if (outlet) {
+      check(*outlet > 0, "--outlet = " + std::to_string(*outlet) + ": must be > 0 (diameters)");
+      scene.silo.outlet_d = *outlet;
+    }
+    if (friction) {
+      check(*friction >= 0, "--friction = " + std::to_string(*friction) + ": must be >= 0");
+      scene.material.friction = *friction;
+    }
+    if (particles) {
+      check(*particles >= 1 && *particles < (1ull << 31),
+            "--particles = " + std::to_string(*particles) + ": must be an integer >= 1");
+      scene.silo.particles = std::uint32_t(*particles);
+    }
+    if (seed) scene.silo.seed = *seed;
     if (dt) {
       if (!(*dt > 0.0)) throw silo::SceneError("--dt = " + std::to_string(*dt) + ": must be > 0");
       scene.dt = *dt;
@@ -76,10 +98,41 @@ int main(int argc, char** argv) {
       if (*every < 1) throw silo::SceneError("--every = 0: must be an integer >= 1");
       scene.every_steps = *every;
     }
-    if (out) scene.trajectory = *out;
+    if (out) (scene.is_silo ? scene.out_dir : scene.trajectory) = *out;
     silo::validate(scene);
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
+    if (scene.is_silo) {
+      const auto& q = scene.silo;
+      std::printf("silo_run: %s\n  silo W = %g d, H = %g d, outlet D = %g d, N = %u, d = %g m, "
+                  "mu = %g, e = %g, dt = %g s, seed = %llu\n  warm-up %llu steps, %llu consecutive "
+                  "frames (stride %llu), %llu average frames every %llu steps -> %s/\n",
+                  scene.file.c_str(), q.width_d, q.height_d, q.outlet_d, q.particles, q.diameter,
+                  scene.material.friction, scene.material.restitution, scene.dt,
+                  (unsigned long long)q.seed, (unsigned long long)q.warmup_steps,
+                  (unsigned long long)q.consecutive_frames, (unsigned long long)q.stride_steps,
+                  (unsigned long long)q.average_frames, (unsigned long long)q.average_every_steps,
+                  scene.out_dir.c_str());
+      std::fflush(stdout);
+      silo::SiloOptions o;
+      o.stop = &stop_requested;
+      o.progress_tty = isatty(2);
+      o.quiet = quiet;
+      if (checkpoint_every) o.checkpoint_every = *checkpoint_every;
+      if (interrupt_at) o.interrupt_at_step = *interrupt_at;
+      if (resume) o.resume_dir = *resume;
+      if (save_packing) o.save_packing = *save_packing;
+      if (from_packing) o.from_packing = *from_packing;
+      const auto r = silo::run_silo(scene, o);
+      std::printf("silo_run: %llu steps in %.1f s; outputs in %s/ (traj.bin, log.csv, "
+                  "summary.json)\n",
+                  (unsigned long long)r.steps, r.wall_seconds, scene.out_dir.c_str());
+      if (!r.message.empty()) std::fprintf(stderr, "silo_run: %s\n", r.message.c_str());
+      if (r.exit_code == silo::exit_ok)
+        std::printf("next: silo_replay %s/traj.bin --export csv, or read %s/summary.json\n",
+                    scene.out_dir.c_str(), scene.out_dir.c_str());
+      return r.exit_code;
+    }
     std::printf("silo_run: %s, model %s, %zu particles, %zu walls, dt = %g s, %llu steps\n",
                 scene.file.c_str(), scene.model.c_str(), scene.particles.size(), scene.walls.size(),
                 scene.dt, (unsigned long long)scene.steps);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
 
 #include "contact_kernels.hpp"
 #include "integrate.hpp"
@@ -31,7 +32,7 @@ double World::kinetic_energy() const {
 }
 
 bool World::needs_rebuild() const {
-  if (config_.rebuild_every_step || x_built_.size() != p_.size()) return true;
+  if (config_.rebuild_every_step || force_rebuild_ || x_built_.size() != p_.size()) return true;
   const double half = 0.5 * config_.skin;
   const double limit = half * half;
   for (std::size_t i = 0; i < p_.size(); ++i) {
@@ -50,6 +51,7 @@ void World::rebuild_neighbours() {
   forget_separated(p_.state(), pairs_.view());
   x_built_ = p_.x;
   z_built_ = p_.z;
+  force_rebuild_ = false;
   ++builds_;
 }
 
@@ -71,9 +73,13 @@ StepFailure World::compute_forces(bool update_shear) {
   // Pairs first, then the walls in scene order: the order LIGGGHTS sums them in.
   auto stats = pair_forces(config_.pair_law, p_.state(), pairs_.view(), p_.forces(), config_.dt,
                            update_shear);
-  for (std::size_t w = 0; w < walls_.size(); ++w)
+  for (std::size_t w = 0; w < walls_.size(); ++w) {
+    std::span<double> ox, oz;
+    for (std::size_t k = 0; k < tracked_.size(); ++k)
+      if (tracked_[k] == w) ox = wfx_[k], oz = wfz_[k];
     merge(stats, wall_forces(config_.wall_law, walls_[w], p_.state(), wsx_[w], wsz_[w], p_.forces(),
-                             config_.dt, update_shear));
+                             config_.dt, update_shear, ox, oz));
+  }
   contacts_ = stats.contacts;
   max_overlap_ = stats.max_overlap_ratio;
   if (!(max_overlap_ <= config_.max_overlap_ratio)) {
@@ -113,9 +119,109 @@ void World::permute(std::span<const std::uint32_t> order) {
   };
   for (auto& v : wsx_) apply(v);
   for (auto& v : wsz_) apply(v);
+  for (auto& v : wfx_) apply(v);
+  for (auto& v : wfz_) apply(v);
   if (x_built_.size() == order.size()) apply(x_built_), apply(z_built_);
   for (std::size_t k = 0; k < p_.size(); ++k) index_of_id_[p_.id[k]] = std::uint32_t(k);
   pairs_.remap(index_of_id_);
+}
+
+std::size_t World::add_particle(std::uint32_t id, Vec2 x, Vec2 v, double w, double radius,
+                                double mass) {
+  p_.add(id, x.x, x.z, v.x, v.z, w, radius, mass);
+  for (auto& s : wsx_) s.push_back(0.0);
+  for (auto& s : wsz_) s.push_back(0.0);
+  for (auto& s : wfx_) s.push_back(0.0);
+  for (auto& s : wfz_) s.push_back(0.0);
+  if (index_of_id_.size() <= id) index_of_id_.resize(std::size_t(id) + 1, 0);
+  index_of_id_[id] = std::uint32_t(p_.size() - 1);
+  max_radius_ = std::max(max_radius_, radius);
+  force_rebuild_ = true;
+  return p_.size() - 1;
+}
+
+void World::place(std::size_t i, Vec2 x, Vec2 v, double w) {
+  p_.x[i] = x.x, p_.z[i] = x.z, p_.vx[i] = v.x, p_.vz[i] = v.z, p_.w[i] = w;
+  for (std::size_t k = 0; k < walls_.size(); ++k) wsx_[k][i] = 0.0, wsz_[k][i] = 0.0;
+  auto list = pairs_.view();
+  for (std::size_t k = 0; k < list.i.size(); ++k)
+    if (list.i[k] == i || list.j[k] == i) list.sx[k] = 0.0, list.sz[k] = 0.0;
+  force_rebuild_ = true;
+}
+
+void World::set_walls(std::vector<Wall> walls) {
+  walls_ = std::move(walls);
+  wsx_.assign(walls_.size(), std::vector<double>(p_.size(), 0.0));
+  wsz_.assign(walls_.size(), std::vector<double>(p_.size(), 0.0));
+}
+
+void World::track_wall_forces(std::vector<std::size_t> walls) {
+  tracked_ = std::move(walls);
+  wfx_.assign(tracked_.size(), std::vector<double>(p_.size(), 0.0));
+  wfz_.assign(tracked_.size(), std::vector<double>(p_.size(), 0.0));
+}
+
+namespace {
+
+template <class T> void put_vec(std::FILE* f, const std::vector<T>& v) {
+  const std::uint64_t n = v.size();
+  std::fwrite(&n, sizeof n, 1, f);
+  std::fwrite(v.data(), sizeof(T), v.size(), f);
+}
+
+template <class T> void get_vec(std::FILE* f, std::vector<T>& v) {
+  std::uint64_t n = 0;
+  if (std::fread(&n, sizeof n, 1, f) != 1 || n > (std::uint64_t(1) << 40))
+    throw std::runtime_error("the state file is truncated or corrupt");
+  v.resize(n);
+  if (n && std::fread(v.data(), sizeof(T), n, f) != n)
+    throw std::runtime_error("the state file is truncated");
+}
+
+} // namespace
+
+void World::save(std::FILE* f) const {
+  put_vec(f, p_.id);
+  for (const auto* v : {&p_.x, &p_.z, &p_.vx, &p_.vz, &p_.w, &p_.radius, &p_.mass, &p_.fx, &p_.fz,
+                        &p_.t, &x_built_, &z_built_})
+    put_vec(f, *v);
+  pairs_.save(f);
+  const std::uint64_t nw = walls_.size();
+  std::fwrite(&nw, sizeof nw, 1, f);
+  for (const auto& w : walls_) std::fwrite(&w, sizeof w, 1, f);
+  for (std::size_t k = 0; k < walls_.size(); ++k) put_vec(f, wsx_[k]), put_vec(f, wsz_[k]);
+  const std::uint64_t meta[3] = {step_, builds_, force_rebuild_ ? 1u : 0u};
+  std::fwrite(meta, sizeof meta, 1, f);
+}
+
+void World::load(std::FILE* f) {
+  get_vec(f, p_.id);
+  for (auto* v : {&p_.x, &p_.z, &p_.vx, &p_.vz, &p_.w, &p_.radius, &p_.mass, &p_.fx, &p_.fz, &p_.t,
+                  &x_built_, &z_built_})
+    get_vec(f, *v);
+  pairs_.load(f);
+  std::uint64_t nw = 0;
+  if (std::fread(&nw, sizeof nw, 1, f) != 1 || nw > 1024)
+    throw std::runtime_error("the state file is truncated or corrupt");
+  walls_.resize(nw);
+  for (auto& w : walls_)
+    if (std::fread(&w, sizeof w, 1, f) != 1)
+      throw std::runtime_error("the state file is truncated");
+  wsx_.resize(nw), wsz_.resize(nw);
+  for (std::size_t k = 0; k < nw; ++k) get_vec(f, wsx_[k]), get_vec(f, wsz_[k]);
+  std::uint64_t meta[3];
+  if (std::fread(meta, sizeof meta, 1, f) != 1)
+    throw std::runtime_error("the state file is truncated");
+  step_ = meta[0], builds_ = meta[1], force_rebuild_ = meta[2] != 0;
+  max_radius_ = 0.0;
+  for (double r : p_.radius) max_radius_ = std::max(max_radius_, r);
+  std::uint32_t max_id = 0;
+  for (auto i : p_.id) max_id = std::max(max_id, i);
+  index_of_id_.assign(p_.size() ? std::size_t(max_id) + 1 : 0, 0);
+  for (std::size_t k = 0; k < p_.size(); ++k) index_of_id_[p_.id[k]] = std::uint32_t(k);
+  pairs_.remap(index_of_id_);
+  for (auto& v : wfx_) v.assign(p_.size(), 0.0);
+  for (auto& v : wfz_) v.assign(p_.size(), 0.0);
 }
 
 void World::clear_shear_history() {

@@ -39,6 +39,26 @@ public:
   // One kick-drift-kick step with a force evaluation at the new positions.
   StepFailure step();
 
+  // Adds a particle at rest in its history (no contacts yet). Returns its memory index.
+  std::size_t add_particle(std::uint32_t id, Vec2 x, Vec2 v, double w, double radius, double mass);
+  // Moves the particle at memory index i (a re-insertion or an arch removal): its pair and
+  // wall histories are forgotten, and the candidate list is rebuilt before the next force
+  // evaluation.
+  void place(std::size_t i, Vec2 x, Vec2 v, double w);
+  // Replaces the walls (opening the outlet); wall histories start afresh.
+  void set_walls(std::vector<Wall> walls);
+  // Per-particle force of wall w in the last evaluation (x, z), when requested.
+  void track_wall_forces(std::vector<std::size_t> walls);
+  std::span<const double> wall_force_x(std::size_t k) const { return wfx_[k]; }
+  std::span<const double> wall_force_z(std::size_t k) const { return wfz_[k]; }
+  const std::vector<std::size_t>& tracked_walls() const { return tracked_; }
+  std::size_t index_of(std::uint32_t id) const { return index_of_id_[id]; }
+
+  // The complete dynamic state, for checkpoints and saved packings (binary, this build's
+  // layout). load() replaces the state; the configuration must be the one saved with it.
+  void save(std::FILE* f) const;
+  void load(std::FILE* f);
+
   // Puts the particles in the order given (new[k] = old[order[k]]); every per-particle array,
   // including the wall histories, follows. Results do not depend on the order.
   void permute(std::span<const std::uint32_t> order);
@@ -72,6 +92,9 @@ private:
   ContactList pairs_;
   CellGrid grid_;
   std::vector<std::vector<double>> wsx_, wsz_;
+  std::vector<std::size_t> tracked_;
+  std::vector<std::vector<double>> wfx_, wfz_;
+  bool force_rebuild_ = false;
   std::vector<double> x_built_, z_built_;
   std::vector<std::uint32_t> index_of_id_;
   std::vector<std::uint64_t> keys_;

@@ -65,7 +65,7 @@ TEST_CASE("history survives rebuilds and reordering", "[history][determinism]") 
   const std::string a = bytes("history_plain.bin"), b = bytes("history_shuffled.bin");
   REQUIRE(a.size() > 1000);
   // The header holds the resolved scene, which says rebuild_every_step: compare the frames.
-  const std::size_t frames_a = a.find("FRM1"), frames_b = b.find("FRM1");
+  const std::size_t frames_a = a.find("FRM2"), frames_b = b.find("FRM2");
   CHECK(a.substr(frames_a) == b.substr(frames_b));
 
   // And the history matters: forgetting it at every rebuild changes the trajectory.
@@ -75,5 +75,5 @@ TEST_CASE("history survives rebuilds and reordering", "[history][determinism]") 
   reset.before_step = [&](World& w) { w.clear_shear_history(); };
   REQUIRE(run_scene(forgetful, reset).exit_code == exit_ok);
   const std::string c = bytes("history_forgetful.bin");
-  CHECK(a.substr(frames_a) != c.substr(c.find("FRM1")));
+  CHECK(a.substr(frames_a) != c.substr(c.find("FRM2")));
 }

@@ -1,5 +1,5 @@
-// SIGINT and SIGTERM stop a run after the current step with exit code 4; the trajectory is
-// closed cleanly and every frame in it reads back.
+// SIGINT and SIGTERM stop a silo run after the current step with exit code 4, a checkpoint
+// written; the trajectory is closed cleanly and reads back.
 #include <catch2/catch.hpp>
 
 #include <cstdlib>
@@ -14,18 +14,18 @@ TEST_CASE("an interrupted run exits with 4 and leaves a readable trajectory", "[
   const fs::path dir = fs::temp_directory_path() / "silo_signal";
   fs::create_directories(dir);
   for (const char* sig : {"INT", "TERM"}) {
-    const fs::path traj = dir / (std::string(sig) + ".bin");
-    fs::remove(traj);
-    // The built-in scene with far more steps than 0.5 s allows.
-    const std::string cmd = std::string("timeout --preserve-status -s ") + sig + " 0.5 " +
-                            SILO_RUN_EXE + " --steps 100000000 --every 100 --out " + traj.string() +
-                            " > /dev/null 2>&1";
+    const fs::path out = dir / sig, traj = out / "traj.bin";
+    fs::remove_all(out);
+    // The built-in quick silo, which runs far longer than the 1.5 s allowed here.
+    const std::string cmd = std::string("timeout --preserve-status -s ") + sig + " 1.5 " +
+                            SILO_RUN_EXE + " --quiet --out " + out.string() + " > /dev/null 2>&1";
     const int status = std::system(cmd.c_str());
     CHECK(WEXITSTATUS(status) == 4);
     silo::TrajectoryReader in(traj.string());
     silo::Frame f;
     std::uint64_t frames = 0;
     while (in.next(f)) ++frames;
-    CHECK(frames >= 1);
+    CHECK(frames == 0); // still filling: no frame recorded yet, but a clean file
+    CHECK(fs::exists(out / "checkpoint.bin"));
   }
 }

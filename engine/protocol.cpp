@@ -1,0 +1,726 @@
+#include "protocol.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <numbers>
+#include <sstream>
+#include <unistd.h>
+
+#include "recorder.hpp"
+#include "rng.hpp"
+#include "trajectory.hpp"
+
+namespace silo {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+enum Phase : std::uint32_t { fill = 0, settle, warmup, record_consecutive, record_averages, done };
+const char* const phase_names[] = {
+    "fill", "settle", "warmup", "record_consecutive", "record_averages", "done"};
+
+// Everything the protocol needs to continue exactly where it stopped (saved in checkpoints).
+struct State {
+  std::uint32_t phase = fill;
+  std::uint32_t batch = 0;      // fill batches inserted so far
+  std::uint64_t phase_step = 0; // steps since the phase began
+  std::uint64_t batch_end = 0;  // world step at which the next batch goes in
+  std::uint64_t exits = 0;      // since opening
+  std::uint64_t exits_since_removal = 0;
+  double last_exit_time = 0.0;
+  std::uint64_t reinserted = 0;
+  std::uint32_t waiting_for_exit = 0; // an arch was removed and no exit followed yet
+  double removal_time = 0.0;
+  std::uint32_t layers_removed = 0;
+  std::uint32_t unresolved = 0;     // the clog could not be cleared
+  std::uint64_t frames[2] = {0, 0}; // consecutive, averages
+  std::uint64_t janssen_samples = 0;
+  double record_start = -1.0;     // time the recording began
+  double clogged_in_record = 0.0; // s of clogged time during the recording
+  std::uint64_t opened_step = 0;
+  double phase_wall[done] = {0, 0, 0, 0, 0};
+  std::uint64_t phase_steps[done] = {0, 0, 0, 0, 0};
+  double phase_particle_steps[done] = {0, 0, 0, 0, 0};
+};
+
+struct Clog {
+  double onset_time;
+  std::uint64_t detection_step;
+  double detection_time;
+  std::uint64_t avalanche;
+  std::uint32_t layers = 1;
+};
+
+constexpr char state_magic[8] = {'S', 'I', 'L', 'O', 'C', 'K', 'P', '1'};
+
+template <class T> void put_vec(std::FILE* f, const std::vector<T>& v) {
+  const std::uint64_t n = v.size();
+  std::fwrite(&n, sizeof n, 1, f);
+  std::fwrite(v.data(), sizeof(T), n, f);
+}
+template <class T> void get_vec(std::FILE* f, std::vector<T>& v) {
+  std::uint64_t n = 0;
+  if (std::fread(&n, sizeof n, 1, f) != 1 || n > (std::uint64_t(1) << 36))
+    throw std::runtime_error("truncated or corrupt");
+  v.resize(n);
+  if (n && std::fread(v.data(), sizeof(T), n, f) != n) throw std::runtime_error("truncated");
+}
+
+class SiloRun {
+public:
+  SiloRun(const Scene& scene, const SiloOptions& opt)
+      : s_(scene), q_(scene.silo), opt_(opt), world_(make_silo_world(scene)), rng_(q_.seed) {
+    d_ = q_.diameter;
+    width_ = q_.width_d * d_;
+    height_ = q_.height_d * d_;
+    outlet_ = q_.outlet_d * d_;
+    exited_.assign(q_.particles, 0);
+    janssen_left_.assign(std::size_t(std::ceil(q_.height_d * 2)) + 1, 0.0);
+    janssen_right_ = janssen_left_;
+    world_.track_wall_forces({0, 1});
+  }
+
+  RunResult run();
+
+private:
+  static World make_silo_world(const Scene& s) {
+    Scene copy = s;
+    copy.particles.clear();
+    copy.walls.clear();
+    const double w = s.silo.width_d * s.silo.diameter;
+    copy.walls = {{Wall::Kind::plane, {0.0, 0.0}, {1.0, 0.0}, {}, {}},
+                  {Wall::Kind::plane, {w, 0.0}, {-1.0, 0.0}, {}, {}},
+                  {Wall::Kind::plane, {0.0, 0.0}, {0.0, 1.0}, {}, {}}};
+    copy.skin = s.resolved_skin();
+    return make_world(copy);
+  }
+
+  double radius_draw() {
+    const double p = q_.polydispersity;
+    return 0.5 * d_ * (p > 0 ? rng_.uniform(1 - p, 1 + p) : 1.0);
+  }
+  Vec2 insert_velocity() {
+    return {q_.insert_velocity.x + rng_.uniform(-q_.insert_noise, q_.insert_noise),
+            q_.insert_velocity.z + rng_.uniform(-q_.insert_noise, q_.insert_noise)};
+  }
+  double highest() const {
+    double z = 0.0;
+    for (double v : world_.particles().z) z = std::max(z, v);
+    return z;
+  }
+
+  void insert_batch();
+  void open_outlet();
+  void after_step();
+  void remove_arch();
+  void reinsert(std::size_t i, double& zmax, std::vector<std::uint32_t>& ids);
+  bool in_roi(double x, double z, double r) const;
+  void record(std::uint32_t recording);
+  void sample_janssen();
+  void log_line();
+  void event(Event::Kind kind, double value, std::vector<std::uint32_t> ids) {
+    Event e;
+    e.kind = kind, e.step = world_.step_count(), e.time = world_.time(), e.value = value;
+    e.ids = std::move(ids);
+    traj_->write(e);
+  }
+  void enter(Phase p);
+  void save_state(const std::string& path);
+  void load_state(const std::string& path, bool packing);
+  void write_summary(double wall);
+  void progress(bool force);
+
+  Scene s_;
+  SiloSpec q_;
+  SiloOptions opt_;
+  World world_;
+  Rng rng_;
+  State st_;
+  double d_, width_, height_, outlet_;
+  std::vector<std::uint8_t> exited_;
+  std::vector<Clog> clogs_;
+  std::vector<double> janssen_left_, janssen_right_;
+  std::vector<double> record_exit_times_;
+  std::unique_ptr<TrajectoryWriter> traj_;
+  std::FILE* log_ = nullptr;
+  std::string failure_;
+  std::chrono::steady_clock::time_point phase_t0_, last_progress_;
+};
+
+void SiloRun::insert_batch() {
+  const std::uint32_t n_total = q_.particles, batches = q_.fill_batches;
+  const std::uint32_t first = std::uint32_t(std::uint64_t(n_total) * st_.batch / batches);
+  const std::uint32_t last = std::uint32_t(std::uint64_t(n_total) * (st_.batch + 1) / batches);
+  const double rmax = 0.5 * d_ * (1 + q_.polydispersity);
+  // The band starts a diameter above the highest particle and holds the batch at an area
+  // fraction of 0.25, so that random placement with rejection finds room quickly.
+  const double z0 = (world_.particles().size() ? highest() : 0.0) + 2 * rmax;
+  const double inner = width_ - 2 * rmax;
+  const double area = (last - first) * std::numbers::pi * rmax * rmax;
+  double band = std::max(2 * rmax, area / (0.25 * inner));
+  // A cell grid over the band for the overlap test against this batch.
+  const double cell = 2 * rmax;
+  const std::size_t nx = std::size_t(width_ / cell) + 1;
+  std::vector<std::vector<std::uint32_t>> grid;
+  std::vector<Vec2> placed;
+  std::vector<double> radii;
+  auto cell_of = [&](Vec2 p) {
+    return std::size_t((p.z - z0) / cell) * nx + std::min(nx - 1, std::size_t(p.x / cell));
+  };
+  for (std::uint32_t id = first; id < last; ++id) {
+    const double r = radius_draw();
+    Vec2 pos;
+    for (int tries = 0;; ++tries) {
+      if (tries > 0 && tries % 1000 == 0) band *= 1.5; // crowded: make room
+      pos = {rng_.uniform(r, width_ - r), z0 + rng_.uniform(0.0, band)};
+      const std::size_t cz = std::size_t((pos.z - z0) / cell), cx = std::size_t(pos.x / cell);
+      bool free = true;
+      for (std::size_t zz = cz ? cz - 1 : 0; free && zz <= cz + 1; ++zz)
+        for (std::size_t xx = cx ? cx - 1 : 0; free && xx <= std::min(nx - 1, cx + 1); ++xx) {
+          const std::size_t c = zz * nx + xx;
+          if (c >= grid.size()) continue;
+          for (auto k : grid[c]) {
+            const Vec2 dd = pos - placed[k];
+            const double rs = r + radii[k];
+            if (dot(dd, dd) < rs * rs) {
+              free = false;
+              break;
+            }
+          }
+        }
+      if (free) break;
+    }
+    const std::size_t c = cell_of(pos);
+    if (c >= grid.size()) grid.resize(c + 1);
+    grid[c].push_back(std::uint32_t(placed.size()));
+    placed.push_back(pos);
+    radii.push_back(r);
+    world_.add_particle(id, pos, insert_velocity(), 0.0, r, sphere_mass(r, s_.material.density));
+  }
+  ++st_.batch;
+  // Let the batch fall onto the pile: free-fall time from the top of the band, plus 50 ms.
+  const double top = z0 + band;
+  const double v0 = std::fabs(q_.insert_velocity.z);
+  const double t_fall = (-v0 + std::sqrt(v0 * v0 + 2 * 9.81 * top)) / 9.81 + 0.05;
+  st_.batch_end = world_.step_count() + std::uint64_t(std::ceil(t_fall / s_.dt));
+}
+
+void SiloRun::open_outlet() {
+  const double a = 0.5 * (width_ - outlet_), b = 0.5 * (width_ + outlet_);
+  auto walls = world_.walls();
+  walls.resize(2);
+  walls.push_back({Wall::Kind::segment, {}, {}, {0.0, 0.0}, {a, 0.0}});
+  walls.push_back({Wall::Kind::segment, {}, {}, {b, 0.0}, {width_, 0.0}});
+  world_.set_walls(walls);
+  world_.track_wall_forces({0, 1});
+  st_.opened_step = world_.step_count();
+  event(Event::Kind::outlet_opened, outlet_, {});
+}
+
+void SiloRun::reinsert(std::size_t i, double& zmax, std::vector<std::uint32_t>& ids) {
+  // Above the highest particle by 2 d (each new one above the last), random x, no overlap.
+  const double r = world_.particles().radius[i];
+  const double z = zmax + 2 * d_;
+  const Vec2 pos{rng_.uniform(r, width_ - r), z};
+  world_.place(i, pos, insert_velocity(), 0.0);
+  zmax = z;
+  const std::uint32_t id = world_.particles().id[i];
+  exited_[id] = 0;
+  ids.push_back(id);
+  ++st_.reinserted;
+}
+
+void SiloRun::remove_arch() {
+  // The arch: centres within the outlet's span, within 1.5 d of the lowest such centre.
+  const auto& p = world_.particles();
+  const double cx = 0.5 * width_, half = 0.5 * outlet_;
+  double zlow = INFINITY;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (std::fabs(p.x[i] - cx) < half && p.z[i] > -d_) zlow = std::min(zlow, p.z[i]);
+  std::vector<std::uint32_t> ids;
+  std::vector<std::size_t> idx;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (std::fabs(p.x[i] - cx) < half && p.z[i] > -d_ && p.z[i] <= zlow + 1.5 * d_)
+      idx.push_back(i);
+  std::sort(idx.begin(), idx.end(), [&](auto a, auto b) { return p.id[a] < p.id[b]; });
+  // Distinct places below the base, at rest, 1.5 d apart: at least (drop + 1) d down.
+  for (std::size_t k = 0; k < idx.size(); ++k) {
+    const Vec2 pos{cx, -(q_.reinsert_drop_d + 1.0 + 1.5 * double(k)) * d_};
+    world_.place(idx[k], pos, {0.0, 0.0}, 0.0);
+    exited_[p.id[idx[k]]] = 1; // moved, not exited: never counted as an exit
+    ids.push_back(p.id[idx[k]]);
+  }
+  event(Event::Kind::arch_removed, double(st_.exits_since_removal), ids);
+  ++st_.layers_removed;
+  st_.waiting_for_exit = 1;
+  st_.removal_time = world_.time();
+}
+
+bool SiloRun::in_roi(double x, double z, double r) const {
+  const double half = 0.5 * q_.window() * d_ + q_.roi_margin_d * d_;
+  const double x0 = 0.5 * width_ - half, x1 = 0.5 * width_ + half;
+  const double z0 = -q_.roi_margin_d * d_, z1 = (q_.window() + q_.roi_margin_d) * d_;
+  const double dx = x < x0 ? x0 - x : (x > x1 ? x - x1 : 0.0);
+  const double dz = z < z0 ? z0 - z : (z > z1 ? z - z1 : 0.0);
+  return dx * dx + dz * dz < r * r;
+}
+
+void SiloRun::record(std::uint32_t recording) {
+  Frame f = capture(world_);
+  f.recording = recording;
+  if (recording == 0) { // the region of interest only
+    Frame roi;
+    roi.recording = 0, roi.step = f.step, roi.time = f.time;
+    const auto& p = world_.particles();
+    for (std::size_t k = 0; k < f.size(); ++k) {
+      const double r = p.radius[world_.index_of(f.id[k])];
+      if (!in_roi(f.x[k], f.z[k], r)) continue;
+      roi.id.push_back(f.id[k]);
+      roi.x.push_back(f.x[k]), roi.z.push_back(f.z[k]);
+      roi.vx.push_back(f.vx[k]), roi.vz.push_back(f.vz[k]), roi.w.push_back(f.w[k]);
+      roi.fx.push_back(f.fx[k]), roi.fz.push_back(f.fz[k]), roi.t.push_back(f.t[k]);
+    }
+    f = std::move(roi);
+  }
+  traj_->write(f);
+  ++st_.frames[recording];
+}
+
+void SiloRun::sample_janssen() {
+  // Horizontal force of each side wall on the particles, summed per 1 d height bin of the
+  // contact (the particle centre's height), averaged over the samples.
+  const auto& p = world_.particles();
+  for (int side = 0; side < 2; ++side) {
+    auto fx = world_.wall_force_x(side);
+    auto& bins = side == 0 ? janssen_left_ : janssen_right_;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      if (fx[i] == 0.0 || p.z[i] < 0.0) continue;
+      const std::size_t b = std::size_t(p.z[i] / d_);
+      if (b < bins.size()) bins[b] += std::fabs(fx[i]);
+    }
+  }
+  ++st_.janssen_samples;
+}
+
+void SiloRun::log_line() {
+  std::fprintf(log_, "%llu,%.9g,%s,%.6e,%llu,%.6e,%llu,%zu,%llu\n",
+               (unsigned long long)world_.step_count(), world_.time(), phase_names[st_.phase],
+               world_.kinetic_energy(), (unsigned long long)world_.contacts(),
+               world_.max_overlap_ratio(), (unsigned long long)st_.exits, clogs_.size(),
+               (unsigned long long)st_.reinserted);
+}
+
+void SiloRun::enter(Phase p) {
+  const auto now = std::chrono::steady_clock::now();
+  st_.phase_wall[st_.phase] += std::chrono::duration<double>(now - phase_t0_).count();
+  phase_t0_ = now;
+  if (!opt_.quiet && st_.phase < done)
+    std::fprintf(stderr,
+                 "%s%-19s done: %llu steps, t = %.4f s, %.3g s wall, %llu exits, %zu clogs\n",
+                 opt_.progress_tty ? "\r" : "", phase_names[st_.phase],
+                 (unsigned long long)st_.phase_steps[st_.phase], world_.time(),
+                 st_.phase_wall[st_.phase], (unsigned long long)st_.exits, clogs_.size());
+  st_.phase = p;
+  st_.phase_step = 0;
+  if (p == record_consecutive && st_.record_start < 0) st_.record_start = world_.time();
+  log_line();
+}
+
+void SiloRun::progress(bool force) {
+  if (!opt_.progress_tty || opt_.quiet) return;
+  const auto now = std::chrono::steady_clock::now();
+  if (!force && now - last_progress_ < std::chrono::milliseconds(500)) return;
+  last_progress_ = now;
+  const double wall =
+      st_.phase_wall[st_.phase] + std::chrono::duration<double>(now - phase_t0_).count();
+  const double rate = wall > 0 ? st_.phase_particle_steps[st_.phase] / wall : 0.0;
+  std::string eta = "";
+  std::uint64_t total = 0;
+  if (st_.phase == warmup) total = q_.warmup_steps;
+  if (st_.phase == record_consecutive) total = q_.consecutive_frames * q_.stride_steps;
+  if (st_.phase == record_averages) total = q_.average_frames * q_.average_every_steps;
+  if (total && st_.phase_step && rate > 0) {
+    const double left = double(total - std::min(total, st_.phase_step)) * wall / st_.phase_step;
+    eta = ", ETA " + std::to_string(int(left)) + " s";
+  }
+  std::fprintf(stderr, "\r%-19s t = %.4f s, %.3g particle-steps/s, %llu exits%s   ",
+               phase_names[st_.phase], world_.time(), rate, (unsigned long long)st_.exits,
+               eta.c_str());
+}
+
+void SiloRun::after_step() {
+  const auto& p = world_.particles();
+  const double t = world_.time();
+  ++st_.phase_step;
+  ++st_.phase_steps[st_.phase];
+  st_.phase_particle_steps[st_.phase] += double(p.size());
+  const bool open = st_.phase >= warmup;
+  if (open) {
+    // Exits: a centre crossing z = 0 (only possible through the outlet).
+    std::vector<std::uint32_t> out;
+    std::vector<std::size_t> drop;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      if (!exited_[p.id[i]] && p.z[i] < 0.0) {
+        exited_[p.id[i]] = 1;
+        out.push_back(p.id[i]);
+      }
+      if (p.z[i] < -q_.reinsert_drop_d * d_) drop.push_back(i);
+    }
+    if (!out.empty()) {
+      std::sort(out.begin(), out.end());
+      st_.exits += out.size();
+      st_.exits_since_removal += out.size();
+      st_.last_exit_time = t;
+      st_.waiting_for_exit = 0;
+      st_.layers_removed = 0;
+      if (st_.phase >= record_consecutive)
+        record_exit_times_.insert(record_exit_times_.end(), out.size(), t);
+      event(Event::Kind::exited, 0.0, out);
+    }
+    // Clogs: armed after an exit since opening or the last removal.
+    if (st_.exits_since_removal > 0 && world_.kinetic_energy() <= q_.clog_energy) {
+      clogs_.push_back({st_.last_exit_time, world_.step_count(), t, st_.exits_since_removal});
+      event(Event::Kind::clog_onset, st_.last_exit_time, {});
+      if (st_.phase >= record_consecutive)
+        st_.clogged_in_record += t - std::max(st_.last_exit_time, st_.record_start);
+      remove_arch();
+      st_.exits_since_removal = 0;
+    } else if (st_.waiting_for_exit && t - st_.removal_time > q_.arch_wait) {
+      if (st_.layers_removed >= q_.arch_max_layers) {
+        st_.unresolved = 1;
+      } else {
+        if (st_.phase >= record_consecutive) st_.clogged_in_record += t - st_.removal_time;
+        remove_arch();
+        ++clogs_.back().layers;
+      }
+    }
+    // Re-insertion of everything 4 d below the outlet (exited or moved there).
+    drop.clear();
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (p.z[i] < -q_.reinsert_drop_d * d_) drop.push_back(i);
+    if (!drop.empty()) {
+      std::sort(drop.begin(), drop.end(), [&](auto a, auto b) { return p.id[a] < p.id[b]; });
+      double zmax = highest();
+      std::vector<std::uint32_t> ids;
+      for (auto i : drop) reinsert(i, zmax, ids);
+      event(Event::Kind::reinserted, 0.0, ids);
+    }
+  }
+  if (world_.step_count() % q_.log_every_steps == 0) log_line();
+
+  switch (st_.phase) {
+  case fill:
+    if (world_.step_count() >= st_.batch_end) {
+      if (st_.batch < q_.fill_batches)
+        insert_batch();
+      else
+        enter(settle);
+    }
+    break;
+  case settle:
+    if (world_.kinetic_energy() <= q_.settle_energy) {
+      if (!opt_.save_packing.empty()) save_state(opt_.save_packing);
+      open_outlet();
+      enter(warmup);
+      if (q_.warmup_steps == 0) enter(record_consecutive);
+    } else if (st_.phase_step >= q_.max_settle_steps) {
+      char buf[300];
+      std::snprintf(buf, sizeof buf,
+                    "the packing did not settle: kinetic energy %.3g J > protocol.settle_energy = "
+                    "%.3g J after protocol.max_settle_steps = %llu steps",
+                    world_.kinetic_energy(), q_.settle_energy,
+                    (unsigned long long)q_.max_settle_steps);
+      failure_ = buf;
+    }
+    break;
+  case warmup:
+    if (st_.phase_step >= q_.warmup_steps) {
+      enter(record_consecutive);
+      if (q_.consecutive_frames) record(0);
+    }
+    break;
+  case record_consecutive:
+    if (st_.frames[0] >= q_.consecutive_frames) {
+      enter(record_averages);
+      if (q_.average_frames) record(1);
+    } else if (st_.phase_step % q_.stride_steps == 0) {
+      record(0);
+    }
+    break;
+  case record_averages:
+    if (st_.frames[1] >= q_.average_frames)
+      enter(done);
+    else if (st_.phase_step % q_.average_every_steps == 0)
+      record(1);
+    break;
+  default:
+    break;
+  }
+  if (st_.phase >= record_consecutive && st_.phase < done &&
+      world_.step_count() % q_.janssen_every_steps == 0)
+    sample_janssen();
+  if (st_.phase == record_averages && st_.frames[1] >= q_.average_frames) enter(done);
+  if (st_.phase == record_consecutive && q_.consecutive_frames == 0) {
+    enter(record_averages);
+    if (q_.average_frames) record(1);
+  }
+  progress(false);
+}
+
+void SiloRun::save_state(const std::string& path) {
+  traj_->flush();
+  std::fflush(log_);
+  const std::string tmp = path + ".tmp";
+  std::FILE* f = std::fopen(tmp.c_str(), "wb");
+  if (!f) throw TrajectoryError(path + ": cannot write the state file");
+  std::fwrite(state_magic, 1, sizeof state_magic, f);
+  const std::string scene = s_.resolved_toml();
+  put_vec(f, std::vector<char>(scene.begin(), scene.end()));
+  std::fwrite(&st_, sizeof st_, 1, f);
+  std::fwrite(&rng_, sizeof rng_, 1, f);
+  put_vec(f, exited_);
+  put_vec(f, clogs_);
+  put_vec(f, janssen_left_);
+  put_vec(f, janssen_right_);
+  put_vec(f, record_exit_times_);
+  const std::uint64_t offsets[2] = {traj_->offset(), std::uint64_t(std::ftell(log_))};
+  std::fwrite(offsets, sizeof offsets, 1, f);
+  world_.save(f);
+  const bool ok = std::fflush(f) == 0 && !std::ferror(f);
+  std::fclose(f);
+  if (!ok) throw TrajectoryError(path + ": writing the state file failed");
+  fs::rename(tmp, path);
+}
+
+} // namespace
+
+Scene scene_of_state_file(const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) throw SceneError(path + ": cannot open the checkpoint or packing file");
+  char m[8];
+  std::vector<char> text;
+  try {
+    if (std::fread(m, 1, 8, f) != 8 || std::memcmp(m, state_magic, 8) != 0)
+      throw std::runtime_error("not a silo checkpoint or packing");
+    get_vec(f, text);
+  } catch (const std::exception& e) {
+    std::fclose(f);
+    throw SceneError(path + ": " + e.what());
+  }
+  std::fclose(f);
+  return parse_scene(std::string(text.begin(), text.end()), path);
+}
+
+namespace {
+
+void SiloRun::load_state(const std::string& path, bool packing) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) throw SceneError(path + ": cannot open the state file");
+  try {
+    char m[8];
+    std::vector<char> text;
+    if (std::fread(m, 1, 8, f) != 8 || std::memcmp(m, state_magic, 8) != 0)
+      throw std::runtime_error("not a silo checkpoint or packing");
+    get_vec(f, text);
+    State st;
+    Rng rng;
+    if (std::fread(&st, sizeof st, 1, f) != 1 || std::fread(&rng, sizeof rng, 1, f) != 1)
+      throw std::runtime_error("truncated");
+    std::vector<std::uint8_t> exited;
+    std::vector<Clog> clogs;
+    std::vector<double> jl, jr, times;
+    get_vec(f, exited), get_vec(f, clogs), get_vec(f, jl), get_vec(f, jr), get_vec(f, times);
+    std::uint64_t offsets[2];
+    if (std::fread(offsets, sizeof offsets, 1, f) != 1) throw std::runtime_error("truncated");
+    world_.load(f);
+    if (packing) {
+      const Scene old = parse_scene(std::string(text.begin(), text.end()), path);
+      const SiloSpec& o = old.silo;
+      if (o.particles != q_.particles || o.diameter != q_.diameter ||
+          o.polydispersity != q_.polydispersity || o.width_d != q_.width_d ||
+          o.height_d != q_.height_d)
+        throw SceneError(
+            path + ": the packing was made for silo.particles = " + std::to_string(o.particles) +
+            ", width_d, height_d, diameter, "
+            "polydispersity of its own; this scene differs in one of them (only "
+            "the outlet, friction, restitution, time step, seed and recording may "
+            "change after settling)");
+      // A settled packing starts the protocol at the opening: only the state of the grains.
+      st_ = State{};
+      st_.phase = settle;
+      st_.batch = q_.fill_batches;
+    } else {
+      st_ = st, rng_ = rng, exited_ = exited, clogs_ = clogs;
+      janssen_left_ = jl, janssen_right_ = jr, record_exit_times_ = times;
+      traj_ = std::make_unique<TrajectoryWriter>((fs::path(s_.out_dir) / "traj.bin").string(),
+                                                 offsets[0]);
+      if (truncate((fs::path(s_.out_dir) / "log.csv").c_str(), off_t(offsets[1])) != 0)
+        throw std::runtime_error("cannot cut log.csv back to the checkpoint");
+    }
+  } catch (const SceneError&) {
+    std::fclose(f);
+    throw;
+  } catch (const std::exception& e) {
+    std::fclose(f);
+    throw SceneError(path + ": " + e.what());
+  }
+  std::fclose(f);
+}
+
+void SiloRun::write_summary(double wall) {
+  const std::string path = (fs::path(s_.out_dir) / "summary.json").string();
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (!f) throw TrajectoryError(path + ": cannot write the summary");
+  const double m_mean = sphere_mass(0.5 * d_, s_.material.density);
+  // Flow rate over the recording, clogged intervals excluded; error from 20 blocks.
+  const double t_end = world_.time();
+  const double t0 = st_.record_start;
+  const double flowing = t0 >= 0 ? (t_end - t0) - st_.clogged_in_record : 0.0;
+  const double rate = flowing > 0 ? double(record_exit_times_.size()) / flowing : 0.0;
+  double err = 0.0;
+  const int blocks = 20;
+  if (t0 >= 0 && t_end > t0 && record_exit_times_.size() > 1) {
+    std::vector<double> counts(blocks, 0.0);
+    for (double t : record_exit_times_)
+      counts[std::min(blocks - 1, int((t - t0) / (t_end - t0) * blocks))] += 1;
+    const double bt = (t_end - t0) / blocks;
+    double mean = 0, var = 0;
+    for (double c : counts) mean += c / bt / blocks;
+    for (double c : counts) var += (c / bt - mean) * (c / bt - mean) / (blocks - 1);
+    err = std::sqrt(var / blocks);
+  }
+  std::fprintf(f, "{\n  \"version\": \"0.1.0\",\n  \"threads\": 1,\n  \"wall_seconds\": %.3f,\n",
+               wall);
+  std::string scene = s_.resolved_toml(), esc;
+  for (char c : scene) {
+    if (c == '"' || c == '\\')
+      esc += '\\', esc += c;
+    else if (c == '\n')
+      esc += "\\n";
+    else
+      esc += c;
+  }
+  std::fprintf(f, "  \"scene\": \"%s\",\n  \"phases\": [\n", esc.c_str());
+  for (int k = 0; k < int(done); ++k)
+    std::fprintf(f,
+                 "    {\"name\": \"%s\", \"steps\": %llu, \"wall_seconds\": %.3f, "
+                 "\"particle_steps_per_second\": %.4g}%s\n",
+                 phase_names[k], (unsigned long long)st_.phase_steps[k], st_.phase_wall[k],
+                 st_.phase_wall[k] > 0 ? st_.phase_particle_steps[k] / st_.phase_wall[k] : 0.0,
+                 k + 1 < int(done) ? "," : "");
+  std::fprintf(f,
+               "  ],\n  \"flow_rate\": {\"particles_per_second\": %.6g, \"kg_per_second\": %.6g, "
+               "\"stderr\": %.3g, \"stderr_kg_per_second\": %.3g, \"flowing_seconds\": %.6g, "
+               "\"exits\": %zu, \"blocks\": %d},\n",
+               rate, rate * m_mean, err, err * m_mean, flowing, record_exit_times_.size(), blocks);
+  std::fprintf(f, "  \"exits\": %llu,\n  \"reinserted\": %llu,\n  \"clog_unresolved\": %s,\n",
+               (unsigned long long)st_.exits, (unsigned long long)st_.reinserted,
+               st_.unresolved ? "true" : "false");
+  std::fprintf(f, "  \"clogs\": [");
+  for (std::size_t k = 0; k < clogs_.size(); ++k)
+    std::fprintf(f,
+                 "%s\n    {\"time\": %.9g, \"step\": %llu, \"detection_time\": %.9g, "
+                 "\"avalanche_size\": %llu, \"layers_removed\": %u}",
+                 k ? "," : "", clogs_[k].onset_time, (unsigned long long)clogs_[k].detection_step,
+                 clogs_[k].detection_time, (unsigned long long)clogs_[k].avalanche,
+                 clogs_[k].layers);
+  std::fprintf(f, "%s],\n  \"janssen\": {\"bin_d\": 1, \"samples\": %llu, \"z_d\": [",
+               clogs_.empty() ? "" : "\n  ", (unsigned long long)st_.janssen_samples);
+  std::size_t nb = janssen_left_.size();
+  while (nb > 0 && janssen_left_[nb - 1] == 0.0 && janssen_right_[nb - 1] == 0.0) --nb;
+  for (std::size_t b = 0; b < nb; ++b) std::fprintf(f, "%s%.1f", b ? ", " : "", b + 0.5);
+  const double ns = st_.janssen_samples ? double(st_.janssen_samples) : 1.0;
+  std::fprintf(f, "],\n    \"left_N\": [");
+  for (std::size_t b = 0; b < nb; ++b)
+    std::fprintf(f, "%s%.6g", b ? ", " : "", janssen_left_[b] / ns);
+  std::fprintf(f, "],\n    \"right_N\": [");
+  for (std::size_t b = 0; b < nb; ++b)
+    std::fprintf(f, "%s%.6g", b ? ", " : "", janssen_right_[b] / ns);
+  std::fprintf(f, "]}\n}\n");
+  std::fclose(f);
+}
+
+RunResult SiloRun::run() {
+  const auto t0 = std::chrono::steady_clock::now();
+  phase_t0_ = last_progress_ = t0;
+  RunResult res;
+  fs::create_directories(s_.out_dir);
+  const std::string traj_path = (fs::path(s_.out_dir) / "traj.bin").string();
+  const std::string log_path = (fs::path(s_.out_dir) / "log.csv").string();
+  const bool resume = !opt_.resume_dir.empty();
+  if (resume) {
+    load_state((fs::path(opt_.resume_dir) / "checkpoint.bin").string(), false);
+    log_ = std::fopen(log_path.c_str(), "a");
+  } else {
+    TrajectoryHeader h;
+    h.model = s_.model;
+    h.particles = q_.particles;
+    h.dt = s_.dt;
+    h.scene_toml = s_.resolved_toml();
+    h.recordings = {"consecutive", "averages"};
+    traj_ = std::make_unique<TrajectoryWriter>(traj_path, h);
+    log_ = std::fopen(log_path.c_str(), "w");
+    if (log_)
+      std::fprintf(log_,
+                   "step,time,phase,kinetic_energy,contacts,max_overlap,exits,clogs,reinserted\n");
+  }
+  if (!log_) throw TrajectoryError(log_path + ": cannot write the log");
+  auto finish = [&](int code, std::string msg) {
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (code == exit_ok) write_summary(wall);
+    traj_->close();
+    std::fclose(log_);
+    res.exit_code = code;
+    res.message = std::move(msg);
+    res.steps = world_.step_count();
+    res.frames = st_.frames[0] + st_.frames[1];
+    res.wall_seconds = wall;
+    return res;
+  };
+  if (!resume) {
+    if (!opt_.from_packing.empty()) {
+      load_state(opt_.from_packing, true);
+    } else {
+      if (auto f = world_.setup_forces(); f.failed) return finish(exit_numerical_failure, f.what);
+      insert_batch();
+    }
+    log_line();
+  }
+  const std::string ckpt = (fs::path(s_.out_dir) / "checkpoint.bin").string();
+  while (st_.phase != done) {
+    const bool interrupted =
+        (opt_.stop && opt_.stop->load()) ||
+        (opt_.interrupt_at_step && world_.step_count() == opt_.interrupt_at_step);
+    if (interrupted) {
+      save_state(ckpt);
+      return finish(exit_interrupted, "interrupted: checkpoint written to " + ckpt +
+                                          "; continue with silo_run --resume " + s_.out_dir);
+    }
+    if (s_.sort_every && world_.step_count() % s_.sort_every == 0) world_.sort_by_cells();
+    if (auto f = world_.step(); f.failed) return finish(exit_numerical_failure, f.what);
+    after_step();
+    if (!failure_.empty()) return finish(exit_numerical_failure, failure_);
+    if (st_.unresolved) {
+      enter(done);
+      return finish(exit_ok, "stopped: the clog could not be cleared after " +
+                                 std::to_string(q_.arch_max_layers) + " arch removals");
+    }
+    if (opt_.checkpoint_every && world_.step_count() % opt_.checkpoint_every == 0) save_state(ckpt);
+  }
+  return finish(exit_ok, "");
+}
+
+} // namespace
+
+RunResult run_silo(const Scene& scene, const SiloOptions& options) {
+  SiloRun run(scene, options);
+  return run.run();
+}
+
+} // namespace silo
