@@ -148,7 +148,7 @@ private:
   std::vector<double> record_exit_times_;
   std::unique_ptr<TrajectoryWriter> traj_;
   std::FILE* log_ = nullptr;
-  std::string failure_;
+  std::string failure_, report_;
   std::chrono::steady_clock::time_point phase_t0_, last_progress_;
 };
 
@@ -643,6 +643,16 @@ void SiloRun::write_summary(double wall) {
     std::fprintf(f, "%s%.6g", b ? ", " : "", janssen_right_[b] / ns);
   std::fprintf(f, "]}\n}\n");
   std::fclose(f);
+  double mean_avalanche = 0;
+  for (const auto& c : clogs_) mean_avalanche += double(c.avalanche) / double(clogs_.size());
+  char buf[600];
+  std::snprintf(buf, sizeof buf,
+                "  flow rate %.1f +- %.1f particles/s (%.4g kg/s) over %.3f s of flow, %llu exits "
+                "since opening, %zu clogs%s",
+                rate, err, rate * m_mean, flowing, (unsigned long long)st_.exits, clogs_.size(),
+                clogs_.empty() ? ""
+                               : (", mean avalanche " + std::to_string(mean_avalanche)).c_str());
+  report_ = buf;
 }
 
 RunResult SiloRun::run() {
@@ -681,6 +691,7 @@ RunResult SiloRun::run() {
     res.steps = world_.step_count();
     res.frames = st_.frames[0] + st_.frames[1];
     res.wall_seconds = wall;
+    res.report = report_;
     return res;
   };
   if (!resume) {

@@ -26,6 +26,7 @@ struct RunResult {
   std::uint64_t steps = 0;  // steps completed
   std::uint64_t frames = 0; // frames written
   double wall_seconds = 0.0;
+  std::string report; // a short human summary (silo runs)
 };
 
 struct RunHooks {

@@ -127,6 +127,7 @@ int main(int argc, char** argv) {
       std::printf("silo_run: %llu steps in %.1f s; outputs in %s/ (traj.bin, log.csv, "
                   "summary.json)\n",
                   (unsigned long long)r.steps, r.wall_seconds, scene.out_dir.c_str());
+      if (!r.report.empty()) std::printf("%s\n", r.report.c_str());
       if (!r.message.empty()) std::fprintf(stderr, "silo_run: %s\n", r.message.c_str());
       if (r.exit_code == silo::exit_ok)
         std::printf("next: silo_replay %s/traj.bin --export csv, or read %s/summary.json\n",

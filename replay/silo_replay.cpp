@@ -1,4 +1,5 @@
 // silo_replay: reads trajectories. This version exports them: --export csv.
+#include <algorithm>
 #include <charconv>
 #include <cstdio>
 #include <exception>
@@ -19,12 +20,25 @@ void put(std::string& line, double v) {
   line.append(buf, r.ptr);
 }
 
-void export_csv(const std::string& path, std::FILE* out) {
+void export_csv(const std::string& path, const std::string& recording, std::FILE* out) {
   silo::TrajectoryReader in(path);
+  const auto& names = in.header().recordings;
+  std::uint32_t want = 0;
+  bool all = recording.empty();
+  if (!all) {
+    const auto it = std::find(names.begin(), names.end(), recording);
+    if (it == names.end()) {
+      std::string list;
+      for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+      throw silo::TrajectoryError(path + ": no recording named '" + recording + "'; it has: " + list);
+    }
+    want = std::uint32_t(it - names.begin());
+  }
   std::fputs("step,time,id,x,z,vx,vz,omega,fx,fz,torque\n", out);
   silo::Frame f;
   std::string line;
   while (in.next(f)) {
+    if (!all && f.recording != want) continue;
     for (std::size_t k = 0; k < f.size(); ++k) {
       line = std::to_string(f.step);
       line += ',';
@@ -51,6 +65,8 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"csv"}))
       ->required();
   app.add_option("--out", out_path, "output file (default: standard output)");
+  std::string recording;
+  app.add_option("--recording", recording, "export only this recording (default: all)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -66,7 +82,7 @@ int main(int argc, char** argv) {
         return exit_invalid_input;
       }
     }
-    export_csv(traj, out);
+    export_csv(traj, recording, out);
     if (out != stdout) std::fclose(out);
     return exit_ok;
   } catch (const silo::TrajectoryError& e) {
