@@ -12,6 +12,7 @@
 
 #include "recorder.hpp"
 #include "rng.hpp"
+#include "state_io.hpp"
 #include "trajectory.hpp"
 
 namespace silo {
@@ -57,19 +58,6 @@ struct Clog {
 };
 
 constexpr char state_magic[8] = {'S', 'I', 'L', 'O', 'C', 'K', 'P', '1'};
-
-template <class T> void put_vec(std::FILE* f, const std::vector<T>& v) {
-  const std::uint64_t n = v.size();
-  std::fwrite(&n, sizeof n, 1, f);
-  std::fwrite(v.data(), sizeof(T), n, f);
-}
-template <class T> void get_vec(std::FILE* f, std::vector<T>& v) {
-  std::uint64_t n = 0;
-  if (std::fread(&n, sizeof n, 1, f) != 1 || n > (std::uint64_t(1) << 36))
-    throw std::runtime_error("truncated or corrupt");
-  v.resize(n);
-  if (n && std::fread(v.data(), sizeof(T), n, f) != n) throw std::runtime_error("truncated");
-}
 
 class SiloRun {
 public:

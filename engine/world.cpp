@@ -7,6 +7,7 @@
 
 #include "contact_kernels.hpp"
 #include "integrate.hpp"
+#include "state_io.hpp"
 
 namespace silo {
 
@@ -160,25 +161,6 @@ void World::track_wall_forces(std::vector<std::size_t> walls) {
   wfx_.assign(tracked_.size(), std::vector<double>(p_.size(), 0.0));
   wfz_.assign(tracked_.size(), std::vector<double>(p_.size(), 0.0));
 }
-
-namespace {
-
-template <class T> void put_vec(std::FILE* f, const std::vector<T>& v) {
-  const std::uint64_t n = v.size();
-  std::fwrite(&n, sizeof n, 1, f);
-  std::fwrite(v.data(), sizeof(T), v.size(), f);
-}
-
-template <class T> void get_vec(std::FILE* f, std::vector<T>& v) {
-  std::uint64_t n = 0;
-  if (std::fread(&n, sizeof n, 1, f) != 1 || n > (std::uint64_t(1) << 40))
-    throw std::runtime_error("the state file is truncated or corrupt");
-  v.resize(n);
-  if (n && std::fread(v.data(), sizeof(T), n, f) != n)
-    throw std::runtime_error("the state file is truncated");
-}
-
-} // namespace
 
 void World::save(std::FILE* f) const {
   put_vec(f, p_.id);

@@ -9,6 +9,7 @@ whose centres lie within |x - W/2| < d/2, |z| < d/2, over the consecutive record
 Fits (weighted by the seed-to-seed standard error of each outlet):
     Q = C (D - k d)^n    (free n, and n = 3/2)           [particles/s, D in d]
     V_c = sqrt(gamma g D)                                 [D in m]
+    V_c = sqrt(gamma g (D - k d))                         (the same with an edge correction)
 Writes docs/studies/beverloo.json and prints a table. Takes about 30 minutes on 2 cores.
 """
 import argparse, concurrent.futures as cf, csv, io, json, math, os, subprocess, sys
@@ -132,8 +133,11 @@ def main():
                                         [30.0, 1.5])
     g = 9.81
     vx = [t["outlet_d"] * D for t in table]
-    gam, gam_err, chi2g, dofg = fit(lambda dm, p: math.sqrt(p[0] * g * dm), vx,
-                                    [t["vc"] for t in table], [t["vc_err"] for t in table], [1.0])
+    vc, vce = [t["vc"] for t in table], [t["vc_err"] for t in table]
+    gam, gam_err, chi2g, dofg = fit(lambda dm, p: math.sqrt(p[0] * g * dm), vx, vc, vce, [1.0])
+    # The same with the Beverloo-like correction for the outlet's edges: V_c^2 = gamma g (D - k d).
+    gk, gk_err, chi2k, dofk = fit(lambda dm, p: math.sqrt(p[0] * g * max(dm - p[1] * D, 1e-9)),
+                                  vx, vc, vce, [1.0, 1.0])
     result = dict(
         command="python3 docs/studies/beverloo.py" + (" --quick" if args.quick else ""),
         scene="W = 50 d, H = 100 d, N = 5000, d = 1 mm, mu = 0.5, e = 0.3, dt = 1e-5 s; warm-up "
@@ -143,7 +147,9 @@ def main():
                            n=free[2], n_err=free_err[2], chi2=chi2f, dof=doff),
         beverloo_three_halves=dict(C=fixed[0], C_err=fixed_err[0], k=fixed[1], k_err=fixed_err[1],
                                    chi2=chi2x, dof=dofx),
-        exit_velocity=dict(gamma=gam[0], gamma_err=gam_err[0], chi2=chi2g, dof=dofg))
+        exit_velocity=dict(gamma=gam[0], gamma_err=gam_err[0], chi2=chi2g, dof=dofg),
+        exit_velocity_corrected=dict(gamma=gk[0], gamma_err=gk_err[0], k=gk[1], k_err=gk_err[1],
+                                     chi2=chi2k, dof=dofk))
     path = os.path.join(HERE, "beverloo-quick.json" if args.quick else "beverloo.json")
     with open(path, "w") as f:
         json.dump(result, f, indent=1)
@@ -156,6 +162,8 @@ def main():
     print(f"n = 3/2: C = {fixed[0]:.2f} +- {fixed_err[0]:.2f}, k = {fixed[1]:.2f} +- {fixed_err[1]:.2f}"
           f" (chi2/dof {chi2x:.2f}/{dofx})")
     print(f"V_c = sqrt(gamma g D): gamma = {gam[0]:.3f} +- {gam_err[0]:.3f} (chi2/dof {chi2g:.2f}/{dofg})")
+    print(f"V_c = sqrt(gamma g (D - k d)): gamma = {gk[0]:.3f} +- {gk_err[0]:.3f}, k = {gk[1]:.2f} +- "
+          f"{gk_err[1]:.2f} (chi2/dof {chi2k:.2f}/{dofk})")
     print("written", path)
 
 
