@@ -10,10 +10,16 @@ endif()
 
 option(SILO_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SILO_TESTS "Build the tests" ON)
+option(SILO_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 
 # Determinism: no fused multiply-add contraction anywhere (scalar and SIMD code must give the
 # same bits), no fast-math. See docs/architecture.md.
 add_compile_options(-ffp-contract=off -fno-fast-math -Wall -Wextra)
+if(SILO_FUZZ)
+  # The libraries the fuzz targets link get the coverage instrumentation too.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 if(SILO_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
@@ -46,7 +52,11 @@ add_subdirectory(kernels)
 add_subdirectory(format)
 add_subdirectory(engine)
 add_subdirectory(replay)
+add_subdirectory(perf)
 if(SILO_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(SILO_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

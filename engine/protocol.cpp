@@ -45,6 +45,7 @@ struct State {
   double clogged_in_record = 0.0; // s of clogged time during the recording
   std::uint64_t opened_step = 0;
   double phase_wall[done] = {0, 0, 0, 0, 0};
+  double record_wall[2] = {0, 0}; // s spent capturing, encoding and writing frames
   std::uint64_t phase_steps[done] = {0, 0, 0, 0, 0};
   double phase_particle_steps[done] = {0, 0, 0, 0, 0};
 };
@@ -88,9 +89,11 @@ private:
     return make_world(copy);
   }
 
-  double radius_draw() {
+  // Every particle's radius, drawn before anything else (the trajectory header lists them).
+  void draw_radii() {
     const double p = q_.polydispersity;
-    return 0.5 * d_ * (p > 0 ? rng_.uniform(1 - p, 1 + p) : 1.0);
+    radii_.resize(q_.particles);
+    for (auto& r : radii_) r = 0.5 * d_ * (p > 0 ? rng_.uniform(1 - p, 1 + p) : 1.0);
   }
   Vec2 insert_velocity() {
     return {q_.insert_velocity.x + rng_.uniform(-q_.insert_noise, q_.insert_noise),
@@ -131,6 +134,7 @@ private:
   State st_;
   double d_, width_, height_, outlet_;
   std::vector<std::uint8_t> exited_;
+  std::vector<double> radii_;
   std::vector<Clog> clogs_;
   std::vector<double> janssen_left_, janssen_right_;
   std::vector<double> record_exit_times_;
@@ -161,7 +165,7 @@ void SiloRun::insert_batch() {
     return std::size_t((p.z - z0) / cell) * nx + std::min(nx - 1, std::size_t(p.x / cell));
   };
   for (std::uint32_t id = first; id < last; ++id) {
-    const double r = radius_draw();
+    const double r = radii_[id];
     Vec2 pos;
     for (int tries = 0;; ++tries) {
       if (tries > 0 && tries % 1000 == 0) band *= 1.5; // crowded: make room
@@ -259,24 +263,20 @@ bool SiloRun::in_roi(double x, double z, double r) const {
 }
 
 void SiloRun::record(std::uint32_t recording) {
-  Frame f = capture(world_);
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto& p = world_.particles();
+  Frame f = recording == 0 ? capture_if(world_,
+                                        [&](std::size_t k) {
+                                          return in_roi(p.x[k], p.z[k],
+                                                        p.radius[k]); // the region of interest only
+                                        })
+                           : capture(world_);
   f.recording = recording;
-  if (recording == 0) { // the region of interest only
-    Frame roi;
-    roi.recording = 0, roi.step = f.step, roi.time = f.time;
-    const auto& p = world_.particles();
-    for (std::size_t k = 0; k < f.size(); ++k) {
-      const double r = p.radius[world_.index_of(f.id[k])];
-      if (!in_roi(f.x[k], f.z[k], r)) continue;
-      roi.id.push_back(f.id[k]);
-      roi.x.push_back(f.x[k]), roi.z.push_back(f.z[k]);
-      roi.vx.push_back(f.vx[k]), roi.vz.push_back(f.vz[k]), roi.w.push_back(f.w[k]);
-      roi.fx.push_back(f.fx[k]), roi.fz.push_back(f.fz[k]), roi.t.push_back(f.t[k]);
-    }
-    f = std::move(roi);
-  }
+  if (recording == 0 && !s_.consecutive_forces) f.fx.clear(), f.fz.clear(), f.t.clear();
   traj_->write(f);
   ++st_.frames[recording];
+  st_.record_wall[recording] +=
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 void SiloRun::sample_janssen() {
@@ -461,7 +461,7 @@ void SiloRun::after_step() {
 }
 
 void SiloRun::save_state(const std::string& path) {
-  traj_->flush();
+  traj_->sync();
   std::fflush(log_);
   const std::string tmp = path + ".tmp";
   std::FILE* f = std::fopen(tmp.c_str(), "wb");
@@ -476,6 +476,8 @@ void SiloRun::save_state(const std::string& path) {
   put_vec(f, janssen_left_);
   put_vec(f, janssen_right_);
   put_vec(f, record_exit_times_);
+  put_vec(f, radii_);
+  put_vec(f, traj_->pending());
   const std::uint64_t offsets[2] = {traj_->offset(), std::uint64_t(std::ftell(log_))};
   std::fwrite(offsets, sizeof offsets, 1, f);
   world_.save(f);
@@ -522,7 +524,11 @@ void SiloRun::load_state(const std::string& path, bool packing) {
     std::vector<std::uint8_t> exited;
     std::vector<Clog> clogs;
     std::vector<double> jl, jr, times;
+    std::vector<double> radii;
     get_vec(f, exited), get_vec(f, clogs), get_vec(f, jl), get_vec(f, jr), get_vec(f, times);
+    get_vec(f, radii);
+    std::vector<unsigned char> pending;
+    get_vec(f, pending);
     std::uint64_t offsets[2];
     if (std::fread(offsets, sizeof offsets, 1, f) != 1) throw std::runtime_error("truncated");
     world_.load(f);
@@ -546,7 +552,8 @@ void SiloRun::load_state(const std::string& path, bool packing) {
       st_ = st, rng_ = rng, exited_ = exited, clogs_ = clogs;
       janssen_left_ = jl, janssen_right_ = jr, record_exit_times_ = times;
       traj_ = std::make_unique<TrajectoryWriter>((fs::path(s_.out_dir) / "traj.bin").string(),
-                                                 offsets[0]);
+                                                 offsets[0], pending);
+      radii_ = radii;
       if (truncate((fs::path(s_.out_dir) / "log.csv").c_str(), off_t(offsets[1])) != 0)
         throw std::runtime_error("cannot cut log.csv back to the checkpoint");
     }
@@ -601,8 +608,14 @@ void SiloRun::write_summary(double wall) {
                  phase_names[k], (unsigned long long)st_.phase_steps[k], st_.phase_wall[k],
                  st_.phase_wall[k] > 0 ? st_.phase_particle_steps[k] / st_.phase_wall[k] : 0.0,
                  k + 1 < int(done) ? "," : "");
+  const double cw = st_.phase_wall[record_consecutive], aw = st_.phase_wall[record_averages];
   std::fprintf(f,
-               "  ],\n  \"flow_rate\": {\"particles_per_second\": %.6g, \"kg_per_second\": %.6g, "
+               "  ],\n  \"recording_write_seconds\": {\"consecutive\": %.4f, \"averages\": %.4f, "
+               "\"consecutive_fraction\": %.4g, \"averages_fraction\": %.4g},\n",
+               st_.record_wall[0], st_.record_wall[1], cw > 0 ? st_.record_wall[0] / cw : 0.0,
+               aw > 0 ? st_.record_wall[1] / aw : 0.0);
+  std::fprintf(f,
+               "  \"flow_rate\": {\"particles_per_second\": %.6g, \"kg_per_second\": %.6g, "
                "\"stderr\": %.3g, \"stderr_kg_per_second\": %.3g, \"flowing_seconds\": %.6g, "
                "\"exits\": %zu, \"blocks\": %d},\n",
                rate, rate * m_mean, err, err * m_mean, flowing, record_exit_times_.size(), blocks);
@@ -655,12 +668,22 @@ RunResult SiloRun::run() {
     load_state((fs::path(opt_.resume_dir) / "checkpoint.bin").string(), false);
     log_ = std::fopen(log_path.c_str(), "a");
   } else {
+    if (!opt_.from_packing.empty()) {
+      load_state(opt_.from_packing, true);
+      const auto& p = world_.particles();
+      radii_.assign(q_.particles, 0.0);
+      for (std::size_t k = 0; k < p.size(); ++k) radii_[p.id[k]] = p.radius[k];
+    } else {
+      draw_radii();
+    }
     TrajectoryHeader h;
     h.model = s_.model;
     h.particles = q_.particles;
     h.dt = s_.dt;
     h.scene_toml = s_.resolved_toml();
-    h.recordings = {"consecutive", "averages"};
+    h.radius = radii_;
+    h.recordings = {{"consecutive", s_.consecutive_forces}, {"averages", true}};
+    h.precision = storage_precision(s_, d_);
     traj_ = std::make_unique<TrajectoryWriter>(traj_path, h);
     log_ = std::fopen(log_path.c_str(), "w");
     if (log_)
@@ -683,9 +706,7 @@ RunResult SiloRun::run() {
     return res;
   };
   if (!resume) {
-    if (!opt_.from_packing.empty()) {
-      load_state(opt_.from_packing, true);
-    } else {
+    if (opt_.from_packing.empty()) {
       if (auto f = world_.setup_forces(); f.failed) return finish(exit_numerical_failure, f.what);
       insert_batch();
     }

@@ -37,7 +37,13 @@ RunResult run_scene(const Scene& scene, const RunHooks& hooks) {
   h.particles = std::uint32_t(scene.particles.size());
   h.dt = scene.dt;
   h.scene_toml = scene.resolved_toml();
-  h.recordings = {"all"};
+  h.recordings = {{"all", true}};
+  double dmax = 0.0;
+  for (const auto& p : scene.particles) {
+    h.radius.push_back(0.5 * p.diameter);
+    dmax = std::max(dmax, p.diameter);
+  }
+  h.precision = storage_precision(scene, dmax);
   TrajectoryWriter out(scene.trajectory, h);
   auto finish = [&](int code, std::string msg) {
     out.close();

@@ -267,7 +267,21 @@ Scene parse_scene(const std::string& text, const std::string& name) {
     s.gravity = p.vec2(*g, "gravity", "g", s.gravity);
   }
   if (auto* o = p.table(root, "", "output")) {
-    p.keys(*o, "output", {"trajectory", "every_steps", "dir"});
+    p.keys(*o, "output",
+           {"trajectory", "every_steps", "dir", "precision", "quantum_position_d",
+            "quantum_velocity", "quantum_omega", "quantum_force", "quantum_torque",
+            "consecutive_forces"});
+    s.precision = p.string(*o, "output", "precision", s.precision);
+    if (s.precision != "" && s.precision != "lossless" && s.precision != "quantized")
+      p.fail(o->get("precision"), "output.precision", "\"" + s.precision + "\"",
+             "must be \"lossless\" or \"quantized\"");
+    s.quantum_position_d =
+        p.number(*o, "output", "quantum_position_d", s.quantum_position_d, positive);
+    s.quantum_velocity = p.number(*o, "output", "quantum_velocity", s.quantum_velocity, positive);
+    s.quantum_omega = p.number(*o, "output", "quantum_omega", s.quantum_omega, positive);
+    s.quantum_force = p.number(*o, "output", "quantum_force", s.quantum_force, positive);
+    s.quantum_torque = p.number(*o, "output", "quantum_torque", s.quantum_torque, positive);
+    s.consecutive_forces = p.boolean(*o, "output", "consecutive_forces", s.consecutive_forces);
     s.trajectory = p.string(*o, "output", "trajectory", s.trajectory);
     s.out_dir = p.string(*o, "output", "dir", s.out_dir);
     s.every_steps = p.count(*o, "output", "every_steps", s.every_steps, 1);
@@ -458,6 +472,13 @@ std::string Scene::resolved_toml() const {
   o << "[gravity]\ng = " << v2(gravity) << "\n";
   o << "[output]\ntrajectory = \"" << trajectory << "\"\nevery_steps = " << every_steps;
   if (is_silo) o << "\ndir = \"" << out_dir << "\"";
+  o << "\nprecision = \"" << (lossless() ? "lossless" : "quantized") << "\"";
+  if (!lossless())
+    o << "\nquantum_position_d = " << fmt(quantum_position_d)
+      << "\nquantum_velocity = " << fmt(quantum_velocity)
+      << "\nquantum_omega = " << fmt(quantum_omega) << "\nquantum_force = " << fmt(quantum_force)
+      << "\nquantum_torque = " << fmt(quantum_torque);
+  if (is_silo) o << "\nconsecutive_forces = " << (consecutive_forces ? "true" : "false");
   o << "\n";
   o << "[neighbour]\nskin = " << fmt(resolved_skin())
     << "\nrebuild_every_step = " << (rebuild_every_step ? "true" : "false")

@@ -70,6 +70,16 @@ struct Scene {
   std::uint64_t steps = 0;
   Vec2 gravity{0.0, -9.81};
   std::string trajectory = "traj.bin";
+  // Storage precision of the trajectory (docs/trajectory-format.md): "lossless", or the
+  // quanta below ("quantized"; default for silo scenes, whose defaults were chosen by
+  // measurement, docs/trajectory-size.md). Explicit scenes default to lossless.
+  std::string precision = "";       // "" = the default for the kind of scene
+  double quantum_position_d = 1e-6; // particle diameters (explicit scenes: of the largest)
+  double quantum_velocity = 1e-5;   // m/s
+  double quantum_omega = 1e-2;      // rad/s
+  double quantum_force = 1e-10;     // N
+  double quantum_torque = 1e-14;    // N m
+  bool consecutive_forces = false;  // silo: store forces in the consecutive recording too
   std::uint64_t every_steps = 1;
   double skin = -1.0; // m; negative: 0.1 of the largest diameter
   bool rebuild_every_step = false;
@@ -84,6 +94,7 @@ struct Scene {
 
   // The scene after defaults and overrides, as TOML text (stored in the trajectory header).
   std::string resolved_toml() const;
+  bool lossless() const { return precision == "lossless" || (precision.empty() && !is_silo); }
   // The neighbour skin in m (the default when none is given).
   double resolved_skin() const;
 };

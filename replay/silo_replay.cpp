@@ -1,8 +1,12 @@
-// silo_replay: reads trajectories. This version exports them: --export csv.
+// silo_replay: reads trajectories. `info` describes a file; --export writes its frames as
+// CSV, LAMMPS dump text (OVITO) or VTK PolyData with a .pvd time index (ParaView).
 #include <algorithm>
 #include <charconv>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
+#include <map>
+#include <optional>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -11,7 +15,12 @@
 
 namespace {
 
+namespace fs = std::filesystem;
 enum : int { exit_ok = 0, exit_unexpected = 1, exit_invalid_input = 2 };
+
+struct Usage : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
 
 // Shortest decimal that reads back to the same double (std::to_chars round trip).
 void put(std::string& line, double v) {
@@ -20,73 +29,294 @@ void put(std::string& line, double v) {
   line.append(buf, r.ptr);
 }
 
-void export_csv(const std::string& path, const std::string& recording, std::FILE* out) {
-  silo::TrajectoryReader in(path);
-  const auto& names = in.header().recordings;
-  std::uint32_t want = 0;
-  bool all = recording.empty();
-  if (!all) {
-    const auto it = std::find(names.begin(), names.end(), recording);
-    if (it == names.end()) {
+std::FILE* create(const fs::path& p) {
+  std::FILE* f = std::fopen(p.string().c_str(), "w");
+  if (!f) throw Usage(p.string() + ": cannot create the output file");
+  return f;
+}
+
+struct Selection {
+  std::optional<std::uint32_t> recording;
+  std::uint64_t first = 0, last = UINT64_MAX; // frame indices [first, last)
+};
+
+Selection select(const silo::TrajectoryReader& in, const std::string& path,
+                 const std::string& recording, const std::string& frames) {
+  Selection s;
+  const auto& recs = in.header().recordings;
+  if (!recording.empty()) {
+    auto it = std::find_if(recs.begin(), recs.end(), [&](auto& r) { return r.name == recording; });
+    if (it == recs.end()) {
       std::string list;
-      for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
-      throw silo::TrajectoryError(path + ": no recording named '" + recording + "'; it has: " + list);
+      for (const auto& r : recs) list += (list.empty() ? "" : ", ") + r.name;
+      throw Usage(path + ": --recording " + recording + ": no such recording; it has: " + list);
     }
-    want = std::uint32_t(it - names.begin());
+    s.recording = std::uint32_t(it - recs.begin());
   }
-  std::fputs("step,time,id,x,z,vx,vz,omega,fx,fz,torque\n", out);
+  if (!frames.empty()) {
+    if (!s.recording && recs.size() == 1) s.recording = 0;
+    if (!s.recording)
+      throw Usage("--frames " + frames +
+                  ": this file has several recordings; name one with "
+                  "--recording");
+    const auto colon = frames.find(':');
+    auto num = [&](const std::string& t, std::uint64_t def) -> std::uint64_t {
+      if (t.empty()) return def;
+      std::uint64_t v = 0;
+      auto r = std::from_chars(t.data(), t.data() + t.size(), v);
+      if (r.ec != std::errc() || r.ptr != t.data() + t.size())
+        throw Usage("--frames " + frames + ": expected A:B, frame indices (either may be omitted)");
+      return v;
+    };
+    if (colon == std::string::npos) throw Usage("--frames " + frames + ": expected A:B");
+    s.first = num(frames.substr(0, colon), 0);
+    s.last = num(frames.substr(colon + 1), UINT64_MAX);
+    if (s.last <= s.first) throw Usage("--frames " + frames + ": B must be larger than A");
+  }
+  return s;
+}
+
+// Calls fn(frame) for every selected frame, streaming with bounded memory.
+template <class Fn> void for_frames(silo::TrajectoryReader& in, const Selection& s, Fn fn) {
   silo::Frame f;
+  std::uint64_t index = s.first;
+  if (s.recording && s.first > 0) {
+    if (!in.frame_at(*s.recording, s.first, f)) return;
+    fn(f);
+    ++index;
+  }
+  while (index < s.last && in.next(f)) {
+    if (s.recording && f.recording != *s.recording) continue;
+    fn(f);
+    if (s.recording) ++index;
+  }
+}
+
+void export_csv(silo::TrajectoryReader& in, const Selection& sel, std::FILE* out) {
+  std::fputs("step,time,id,x,z,vx,vz,omega,fx,fz,torque\n", out);
   std::string line;
-  while (in.next(f)) {
-    if (!all && f.recording != want) continue;
+  for_frames(in, sel, [&](const silo::Frame& f) {
+    const bool forces = !f.fx.empty();
     for (std::size_t k = 0; k < f.size(); ++k) {
       line = std::to_string(f.step);
       line += ',';
       put(line, f.time);
       line += ',';
       line += std::to_string(f.id[k]);
-      for (double v : {f.x[k], f.z[k], f.vx[k], f.vz[k], f.w[k], f.fx[k], f.fz[k], f.t[k]}) {
-        line += ',';
-        put(line, v);
-      }
+      for (double v : {f.x[k], f.z[k], f.vx[k], f.vz[k], f.w[k]}) line += ',', put(line, v);
+      if (forces)
+        for (double v : {f.fx[k], f.fz[k], f.t[k]}) line += ',', put(line, v);
+      else
+        line += ",,,";
       line += '\n';
       std::fwrite(line.data(), 1, line.size(), out);
     }
+  });
+}
+
+void export_lammps(silo::TrajectoryReader& in, const Selection& sel, const fs::path& dir) {
+  // One multi-frame dump; y = 0 (the planar model), radius and velocity columns for OVITO.
+  std::FILE* out = create(dir / "traj.lammpstrj");
+  const auto& radius = in.header().radius;
+  std::string line;
+  for_frames(in, sel, [&](const silo::Frame& f) {
+    double x0 = 0, x1 = 0, z0 = 0, z1 = 0, rmax = 0;
+    for (std::size_t k = 0; k < f.size(); ++k) {
+      x0 = k ? std::min(x0, f.x[k]) : f.x[k], x1 = k ? std::max(x1, f.x[k]) : f.x[k];
+      z0 = k ? std::min(z0, f.z[k]) : f.z[k], z1 = k ? std::max(z1, f.z[k]) : f.z[k];
+      if (f.id[k] < radius.size()) rmax = std::max(rmax, radius[f.id[k]]);
+    }
+    std::fprintf(out, "ITEM: TIMESTEP\n%llu\nITEM: NUMBER OF ATOMS\n%zu\n",
+                 (unsigned long long)f.step, f.size());
+    std::fprintf(out, "ITEM: BOX BOUNDS ff ff ff\n%.17g %.17g\n%.17g %.17g\n%.17g %.17g\n",
+                 x0 - rmax, x1 + rmax, -rmax, rmax, z0 - rmax, z1 + rmax);
+    const bool forces = !f.fx.empty();
+    std::fprintf(out, "ITEM: ATOMS id type x y z vx vy vz radius omegay%s\n",
+                 forces ? " fx fy fz tqy" : "");
+    for (std::size_t k = 0; k < f.size(); ++k) {
+      line = std::to_string(f.id[k] + 1) + " 1 "; // LAMMPS ids start at 1
+      put(line, f.x[k]), line += " 0 ", put(line, f.z[k]), line += ' ';
+      put(line, f.vx[k]), line += " 0 ", put(line, f.vz[k]), line += ' ';
+      put(line, f.id[k] < radius.size() ? radius[f.id[k]] : 0.0), line += ' ', put(line, f.w[k]);
+      if (forces)
+        line += ' ', put(line, f.fx[k]), line += " 0 ", put(line, f.fz[k]), line += ' ',
+            put(line, f.t[k]);
+      line += '\n';
+      std::fwrite(line.data(), 1, line.size(), out);
+    }
+  });
+  std::fclose(out);
+}
+
+void export_vtk(silo::TrajectoryReader& in, const Selection& sel, const fs::path& dir) {
+  const auto& radius = in.header().radius;
+  std::FILE* pvd = create(dir / "traj.pvd");
+  std::fputs("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" "
+             "byte_order=\"LittleEndian\">\n<Collection>\n",
+             pvd);
+  std::uint64_t n = 0;
+  std::string s;
+  for_frames(in, sel, [&](const silo::Frame& f) {
+    char name[64];
+    std::snprintf(name, sizeof name, "frame_%06llu.vtp", (unsigned long long)n++);
+    std::FILE* out = create(dir / name);
+    std::fprintf(out,
+                 "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" "
+                 "byte_order=\"LittleEndian\">\n<PolyData>\n<Piece NumberOfPoints=\"%zu\" "
+                 "NumberOfVerts=\"0\" NumberOfLines=\"0\" NumberOfStrips=\"0\" "
+                 "NumberOfPolys=\"0\">\n",
+                 f.size());
+    auto array = [&](const char* type, const char* nm, int comps, auto value) {
+      s = "<DataArray type=\"";
+      s += type;
+      s += "\"";
+      if (nm) s += std::string(" Name=\"") + nm + "\"";
+      s += " NumberOfComponents=\"" + std::to_string(comps) + "\" format=\"ascii\">\n";
+      for (std::size_t k = 0; k < f.size(); ++k) {
+        for (int c = 0; c < comps; ++c) put(s, value(k, c)), s += ' ';
+        s += '\n';
+      }
+      s += "</DataArray>\n";
+      std::fwrite(s.data(), 1, s.size(), out);
+    };
+    std::fputs("<Points>\n", out);
+    array("Float64", nullptr, 3, [&](std::size_t k, int c) {
+      return c == 0 ? f.x[k] : c == 1 ? 0.0 : f.z[k];
+    });
+    std::fputs("</Points>\n<PointData Scalars=\"radius\" Vectors=\"velocity\">\n", out);
+    array("UInt32", "id", 1, [&](std::size_t k, int) { return double(f.id[k]); });
+    array("Float64", "radius", 1,
+          [&](std::size_t k, int) { return f.id[k] < radius.size() ? radius[f.id[k]] : 0.0; });
+    array("Float64", "velocity", 3, [&](std::size_t k, int c) {
+      return c == 0 ? f.vx[k] : c == 1 ? 0.0 : f.vz[k];
+    });
+    array("Float64", "omega_y", 1, [&](std::size_t k, int) { return f.w[k]; });
+    if (!f.fx.empty()) {
+      array("Float64", "force", 3, [&](std::size_t k, int c) {
+        return c == 0 ? f.fx[k] : c == 1 ? 0.0 : f.fz[k];
+      });
+      array("Float64", "torque_y", 1, [&](std::size_t k, int) { return f.t[k]; });
+    }
+    std::fputs("</PointData>\n</Piece>\n</PolyData>\n</VTKFile>\n", out);
+    std::fclose(out);
+    s.clear();
+    put(s, f.time);
+    std::fprintf(pvd, "<DataSet timestep=\"%s\" group=\"\" part=\"0\" file=\"%s\"/>\n", s.c_str(),
+                 name);
+  });
+  std::fputs("</Collection>\n</VTKFile>\n", pvd);
+  std::fclose(pvd);
+}
+
+void info(silo::TrajectoryReader& in, const std::string& path) {
+  const auto& h = in.header();
+  std::printf("%s: silo trajectory, format version %u, %llu bytes%s\n", path.c_str(), h.version,
+              (unsigned long long)in.file_bytes(),
+              in.truncation().empty() ? "" : (", " + in.truncation()).c_str());
+  std::printf("model %s, %u particles, dt = %g s\n", h.model.c_str(), h.particles, h.dt);
+  const auto& q = h.precision;
+  if (q.lossless())
+    std::printf("precision: lossless (every bit of every double)\n");
+  else
+    std::printf("precision: quanta position %g m, velocity %g m/s, omega %g rad/s, force %g N, "
+                "torque %g N m\n",
+                q.position, q.velocity, q.omega, q.force, q.torque);
+  std::map<int, std::uint64_t> events;
+  std::vector<std::uint64_t> pf(h.recordings.size(), 0);
+  std::vector<std::uint64_t> s0(h.recordings.size(), UINT64_MAX), s1(h.recordings.size(), 0);
+  silo::Frame f;
+  silo::Event e;
+  int kind;
+  while ((kind = in.next(f, e)) != 0) {
+    if (kind == 2) {
+      ++events[int(e.kind)];
+      continue;
+    }
+    pf[f.recording] += f.size();
+    s0[f.recording] = std::min(s0[f.recording], f.step);
+    s1[f.recording] = std::max(s1[f.recording], f.step);
   }
+  std::uint64_t stored = 0, raw = 0, frames_total = 0, pf_total = 0;
+  for (const auto& c : in.chunks()) stored += c.stored_bytes, raw += c.raw_bytes;
+  std::printf("recordings:\n");
+  for (std::size_t r = 0; r < h.recordings.size(); ++r) {
+    const auto n = in.frame_count(std::uint32_t(r));
+    frames_total += n, pf_total += pf[r];
+    if (n)
+      std::printf("  %-12s %llu frames, steps %llu..%llu (t = %.6g..%.6g s), %llu particle-frames, "
+                  "forces %s\n",
+                  h.recordings[r].name.c_str(), (unsigned long long)n, (unsigned long long)s0[r],
+                  (unsigned long long)s1[r], s0[r] * h.dt, s1[r] * h.dt, (unsigned long long)pf[r],
+                  h.recordings[r].forces ? "yes" : "no");
+    else
+      std::printf("  %-12s no frames\n", h.recordings[r].name.c_str());
+  }
+  const char* names[] = {"",           "outlet opened", "re-inserted", "arch removed",
+                         "clog onset", "exited"};
+  std::printf("events:");
+  for (auto [k, n] : events) std::printf(" %s %llu;", names[k], (unsigned long long)n);
+  std::printf("%s\n", events.empty() ? " none" : "");
+  std::printf("chunks: %zu, %llu bytes stored, %llu bytes decoded (%.3g : 1)", in.chunks().size(),
+              (unsigned long long)stored, (unsigned long long)raw,
+              stored ? double(raw) / stored : 0.0);
+  if (pf_total) std::printf(", %.3g bytes per particle-frame", double(stored) / double(pf_total));
+  std::printf("\nscene:\n%s", h.scene_toml.c_str());
 }
 
 } // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"silo_replay: analyses and exports silo trajectories"};
-  std::string traj, format, out_path;
-  app.add_option("trajectory", traj, "trajectory file written by silo_run")->required();
+  CLI::App app{"silo_replay: reads silo trajectories.\n"
+               "  silo_replay info traj.bin\n"
+               "  silo_replay traj.bin --export csv|lammps|vtk [--recording NAME] [--frames A:B] "
+               "[--out DIR]"};
+  std::string first, second, format, out_dir, recording, frames;
+  app.add_option("command_or_trajectory", first, "`info`, or the trajectory to export")->required();
+  app.add_option("trajectory", second, "the trajectory (after `info`)");
   app.add_option("--export", format, "write the frames in this format")
-      ->check(CLI::IsMember({"csv"}))
-      ->required();
-  app.add_option("--out", out_path, "output file (default: standard output)");
-  std::string recording;
-  app.add_option("--recording", recording, "export only this recording (default: all)");
+      ->check(CLI::IsMember({"csv", "lammps", "vtk"}));
+  app.add_option("--recording", recording, "only this recording (default: all)");
+  app.add_option("--frames", frames, "only frames A (inclusive) to B (exclusive) of the recording");
+  app.add_option("--out", out_dir, "output folder (CSV: standard output when absent)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);
     return code == 0 ? exit_ok : exit_invalid_input;
   }
-  std::FILE* out = stdout;
   try {
-    if (!out_path.empty()) {
-      out = std::fopen(out_path.c_str(), "w");
-      if (!out) {
-        std::fprintf(stderr, "silo_replay: %s: cannot create the output file\n", out_path.c_str());
-        return exit_invalid_input;
-      }
+    if (first == "info") {
+      if (second.empty()) throw Usage("info: which trajectory? silo_replay info traj.bin");
+      silo::TrajectoryReader in(second);
+      if (!in.truncation().empty())
+        std::fprintf(stderr, "silo_replay: warning: %s: %s\n", second.c_str(),
+                     in.truncation().c_str());
+      info(in, second);
+      return exit_ok;
     }
-    export_csv(traj, recording, out);
-    if (out != stdout) std::fclose(out);
+    if (!second.empty()) throw Usage("unexpected argument '" + second + "'");
+    if (format.empty()) throw Usage("nothing to do: give --export csv|lammps|vtk, or use `info`");
+    silo::TrajectoryReader in(first);
+    if (!in.truncation().empty())
+      std::fprintf(stderr, "silo_replay: warning: %s: %s; exporting what is complete\n",
+                   first.c_str(), in.truncation().c_str());
+    const Selection sel = select(in, first, recording, frames);
+    if (format != "csv" && out_dir.empty()) throw Usage("--export " + format + " needs --out DIR");
+    if (!out_dir.empty()) fs::create_directories(out_dir);
+    if (format == "csv") {
+      std::FILE* out = out_dir.empty() ? stdout : create(fs::path(out_dir) / "traj.csv");
+      export_csv(in, sel, out);
+      if (out != stdout) std::fclose(out);
+    } else if (format == "lammps") {
+      export_lammps(in, sel, out_dir);
+    } else {
+      export_vtk(in, sel, out_dir);
+    }
     return exit_ok;
+  } catch (const Usage& e) {
+    std::fprintf(stderr, "silo_replay: %s\n", e.what());
+    return exit_invalid_input;
   } catch (const silo::TrajectoryError& e) {
-    if (out != stdout) std::fclose(out);
     std::fprintf(stderr, "silo_replay: %s\n", e.what());
     return exit_invalid_input;
   } catch (const std::exception& e) {

@@ -19,8 +19,11 @@ ROOT = os.path.dirname(os.path.dirname(HERE))
 sys.path.insert(0, HERE)
 from fitlib import fit  # noqa: E402
 
-RUN = os.path.join(ROOT, "build", "engine", "silo_run")
-REPLAY = os.path.join(ROOT, "build", "replay", "silo_replay")
+# SILO_BIN names a folder holding silo_run and silo_replay (default: this checkout's build).
+BIN = os.environ.get("SILO_BIN")
+RUN = os.path.join(BIN, "silo_run") if BIN else os.path.join(ROOT, "build", "engine", "silo_run")
+REPLAY = (os.path.join(BIN, "silo_replay") if BIN
+          else os.path.join(ROOT, "build", "replay", "silo_replay"))
 OUTLETS = [5, 7, 9, 11, 13, 15]
 SEEDS = [1, 2, 3]
 D = 1e-3

@@ -19,7 +19,8 @@ ROOT = os.path.dirname(os.path.dirname(HERE))
 sys.path.insert(0, HERE)
 from fitlib import fit  # noqa: E402
 
-RUN = os.path.join(ROOT, "build", "engine", "silo_run")
+BIN = os.environ.get("SILO_BIN")  # a folder with silo_run (default: this checkout's build)
+RUN = os.path.join(BIN, "silo_run") if BIN else os.path.join(ROOT, "build", "engine", "silo_run")
 
 
 def main():

@@ -3,10 +3,13 @@
 // trajectory bytes as never reordering.
 #include <catch2/catch.hpp>
 
+#include <cstring>
 #include <fstream>
 #include <iterator>
 #include <numeric>
 #include <random>
+
+#include "trajectory.hpp"
 
 #include "run.hpp"
 
@@ -36,9 +39,27 @@ Scene pile(const std::string& out) {
   return s;
 }
 
-std::string bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), {}};
+// Every frame equal, bit for bit, in both files.
+bool same_frames(const std::string& a, const std::string& b) {
+  TrajectoryReader ra(a), rb(b);
+  Frame fa, fb;
+  std::size_t n = 0;
+  while (true) {
+    const bool ga = ra.next(fa), gb = rb.next(fb);
+    if (ga != gb) return false;
+    if (!ga) return n > 1000;
+    ++n;
+    if (fa.step != fb.step || fa.id != fb.id) return false;
+    for (auto [u, v] : {std::pair{&fa.x, &fb.x},
+                        {&fa.z, &fb.z},
+                        {&fa.vx, &fb.vx},
+                        {&fa.vz, &fb.vz},
+                        {&fa.w, &fb.w},
+                        {&fa.fx, &fb.fx},
+                        {&fa.fz, &fb.fz},
+                        {&fa.t, &fb.t}})
+      if (std::memcmp(u->data(), v->data(), 8 * u->size()) != 0) return false;
+  }
 }
 
 } // namespace
@@ -62,11 +83,8 @@ TEST_CASE("history survives rebuilds and reordering", "[history][determinism]") 
   const auto r = run_scene(shuffled, hooks);
   REQUIRE(r.exit_code == exit_ok);
   CHECK(max_contacts > 64); // the pile really has lasting contacts with history
-  const std::string a = bytes("history_plain.bin"), b = bytes("history_shuffled.bin");
-  REQUIRE(a.size() > 1000);
-  // The header holds the resolved scene, which says rebuild_every_step: compare the frames.
-  const std::size_t frames_a = a.find("FRM2"), frames_b = b.find("FRM2");
-  CHECK(a.substr(frames_a) == b.substr(frames_b));
+  // The header holds the resolved scene, which says rebuild_every_step: compare the records.
+  CHECK(same_frames("history_plain.bin", "history_shuffled.bin"));
 
   // And the history matters: forgetting it at every rebuild changes the trajectory.
   Scene forgetful = pile("history_forgetful.bin");
@@ -74,6 +92,5 @@ TEST_CASE("history survives rebuilds and reordering", "[history][determinism]") 
   RunHooks reset;
   reset.before_step = [&](World& w) { w.clear_shear_history(); };
   REQUIRE(run_scene(forgetful, reset).exit_code == exit_ok);
-  const std::string c = bytes("history_forgetful.bin");
-  CHECK(a.substr(frames_a) != c.substr(c.find("FRM2")));
+  CHECK_FALSE(same_frames("history_plain.bin", "history_forgetful.bin"));
 }

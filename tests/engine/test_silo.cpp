@@ -57,7 +57,8 @@ std::string summary_without_wall_times(const fs::path& p) {
   std::string line, out;
   while (std::getline(in, line))
     if (line.find("wall_seconds") == std::string::npos &&
-        line.find("particle_steps_per_second") == std::string::npos)
+        line.find("particle_steps_per_second") == std::string::npos &&
+        line.find("write_seconds") == std::string::npos)
       out += line + "\n";
   return out;
 }
@@ -105,38 +106,40 @@ TEST_CASE("silo: no particle lost or duplicated, no overlap at re-insertion", "[
 }
 
 TEST_CASE("silo: the same scene and seed give the same bytes", "[silo][determinism]") {
-  REQUIRE(run(small_silo(5, 300), "same_a") == 0);
-  REQUIRE(run(small_silo(5, 300), "same_b") == 0);
+  // Both runs write into the same folder (the resolved scene in the header names it).
+  auto run_into = [&](const std::string& name, const std::string& args = "") {
+    fs::remove_all(root / "same");
+    REQUIRE(run(small_silo(5, 300), "same", args) == 0);
+    fs::remove_all(root / name);
+    fs::rename(root / "same", root / name);
+  };
+  run_into("same_a");
+  run_into("same_b");
   const auto a = bytes(root / "same_a" / "traj.bin"), b = bytes(root / "same_b" / "traj.bin");
-  // The header names the output folder: compare from the first record on.
-  const auto ra = a.find("EVT1"), rb = b.find("EVT1");
-  CHECK(a.substr(ra) == b.substr(rb));
-  CHECK(a.size() > 100000);
+  CHECK(a == b);
+  CHECK(a.size() > 10000);
   // A different seed gives a different run.
-  REQUIRE(run(small_silo(5, 300), "same_c", "--seed 2") == 0);
-  const auto c = bytes(root / "same_c" / "traj.bin");
-  CHECK(c.substr(c.find("EVT1")) != a.substr(ra));
+  run_into("same_c", "--seed 2");
+  CHECK(bytes(root / "same_c" / "traj.bin") != a);
 }
 
 TEST_CASE("silo: an interrupted run resumes bitwise identically", "[silo][resume]") {
-  REQUIRE(run(small_silo(5, 300), "whole") == 0);
+  fs::remove_all(root / "r");
+  REQUIRE(run(small_silo(5, 300), "r") == 0);
+  fs::remove_all(root / "whole");
+  fs::rename(root / "r", root / "whole");
   // Interrupt during the warm-up (after opening, with particles in flight and contacts with
-  // history), then resume.
+  // history), then resume in the same folder.
   std::string err;
-  CHECK(run(small_silo(5, 300), "split", "--interrupt-at-step 30500", &err) == 4);
+  CHECK(run(small_silo(5, 300), "r", "--interrupt-at-step 30500", &err) == 4);
   CHECK(err.find("checkpoint") != std::string::npos);
-  const std::string cmd = std::string(SILO_RUN_EXE) + " --quiet --resume " +
-                          (root / "split").string() + " > /dev/null 2>&1";
+  const std::string cmd = std::string(SILO_RUN_EXE) + " --quiet --resume " + (root / "r").string() +
+                          " > /dev/null 2>&1";
   CHECK(WEXITSTATUS(std::system(cmd.c_str())) == 0);
-  const auto a = bytes(root / "whole" / "traj.bin"), b = bytes(root / "split" / "traj.bin");
-  CHECK(a.substr(a.find("EVT1")) == b.substr(b.find("EVT1")));
-  CHECK(bytes(root / "whole" / "log.csv") == bytes(root / "split" / "log.csv"));
-  auto sa = summary_without_wall_times(root / "whole" / "summary.json");
-  auto sb = summary_without_wall_times(root / "split" / "summary.json");
-  // The resolved scene names the output folder; the rest must agree.
-  sa.erase(0, sa.find("\"phases\""));
-  sb.erase(0, sb.find("\"phases\""));
-  CHECK(sa == sb);
+  CHECK(bytes(root / "whole" / "traj.bin") == bytes(root / "r" / "traj.bin"));
+  CHECK(bytes(root / "whole" / "log.csv") == bytes(root / "r" / "log.csv"));
+  CHECK(summary_without_wall_times(root / "whole" / "summary.json") ==
+        summary_without_wall_times(root / "r" / "summary.json"));
 }
 
 TEST_CASE("silo: D = 3 d clogs repeatedly and resumes after every arch removal", "[silo][clog]") {
