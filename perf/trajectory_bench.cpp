@@ -70,7 +70,40 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 
 } // namespace
 
+// Writes a synthetic lossless trajectory of about `gb` GB (random walks of 5000 particles,
+// full frames), for the streaming-memory check of perf/trajectory_stream.sh.
+int synthetic(double gb, const std::string& path) {
+  TrajectoryHeader h;
+  h.particles = 5000;
+  h.dt = 1e-5;
+  h.scene_toml = "# synthetic\n";
+  h.radius.assign(h.particles, 0.5e-3);
+  h.recordings = {{"averages", true}};
+  TrajectoryWriter w(path, h);
+  Frame f;
+  f.id.resize(h.particles);
+  for (auto* v : {&f.x, &f.z, &f.vx, &f.vz, &f.w, &f.fx, &f.fz, &f.t}) v->assign(h.particles, 0.0);
+  std::uint64_t state = 1;
+  auto u = [&] {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return double(state >> 11) * 0x1.0p-53 - 0.5;
+  };
+  for (std::uint32_t k = 0; k < h.particles; ++k) f.id[k] = k, f.x[k] = 0.05 * u(), f.z[k] = 0.1 * u();
+  const auto frames = std::uint64_t(gb * 1e9 / (h.particles * 8.0 * 8.0));
+  for (std::uint64_t s = 0; s < frames; ++s) {
+    f.step = s, f.time = s * h.dt;
+    for (std::uint32_t k = 0; k < h.particles; ++k) {
+      f.x[k] += 1e-6 * u(), f.z[k] += 1e-6 * u();
+      f.vx[k] = u(), f.vz[k] = u(), f.w[k] = 100 * u(), f.fx[k] = 1e-4 * u(), f.fz[k] = 1e-4 * u(), f.t[k] = 1e-9 * u();
+    }
+    w.write(f);
+  }
+  w.close();
+  return 0;
+}
+
 int main(int argc, char** argv) {
+  if (argc == 4 && std::string(argv[1]) == "--synthetic-gb") return synthetic(std::stod(argv[2]), argv[3]);
   if (argc != 5) {
     std::fprintf(stderr,
                  "usage: trajectory_bench LOSSLESS.bin WINDOW_D_m WINDOW_X0_m WINDOW_X1_m\n");
