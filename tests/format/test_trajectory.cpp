@@ -249,3 +249,53 @@ TEST_CASE("a writer killed at random moments leaves every complete chunk readabl
             std::string::npos);
   }
 }
+
+TEST_CASE("a real silo run killed with SIGKILL leaves a readable trajectory", "[format][crash]") {
+  // A small silo started from a settled packing (so that it records from its first steps)
+  // and killed at random moments while it records.
+  fs::create_directories(dir);
+  const auto scene = dir / "killed_silo.toml";
+  std::ofstream(scene)
+      << "[silo]\nwidth_d = 20.0\nheight_d = 40.0\noutlet_d = 5.0\nparticles = 300\n"
+         "[protocol]\nwarmup_steps = 0\nfill_batches = 3\n[record]\n"
+         "consecutive_frames = 100000\naverage_frames = 0\n";
+  const auto packing = dir / "killed_silo_packing.bin";
+  fs::remove_all(dir / "killed_silo_pack");
+  const std::string pack_cmd =
+      "timeout -s KILL 600 " + std::string(SILO_RUN_EXE) + " " + scene.string() +
+      " --quiet --save-packing " + packing.string() + " --out " +
+      (dir / "killed_silo_pack").string() +
+      " --interrupt-at-step 40000 > /dev/null 2>&1"; // stop soon after opening
+  std::system(pack_cmd.c_str());
+  REQUIRE(fs::exists(packing));
+  std::mt19937_64 rng(23);
+  int with_frames = 0;
+  for (int trial = 0; trial < 6; ++trial) {
+    const auto out = dir / ("killed_silo_" + std::to_string(trial));
+    fs::remove_all(out);
+    const double delay = 0.2 + 0.1 * double(rng() % 8);
+    const std::string cmd = "timeout -s KILL " + std::to_string(delay) + " " + SILO_RUN_EXE + " " +
+                            scene.string() + " --quiet --from-packing " + packing.string() +
+                            " --out " + out.string() + " > /dev/null 2>&1";
+    const int status = std::system(cmd.c_str());
+    if (WEXITSTATUS(status) == 0) continue; // finished before the kill: nothing to check
+    const auto traj = out / "traj.bin";
+    if (!fs::exists(traj) || fs::file_size(traj) < 64) continue; // killed before the header
+    TrajectoryReader in(traj.string());
+    Frame f;
+    Event e;
+    std::uint64_t frames = 0, last = 0;
+    int kind;
+    while ((kind = in.next(f, e)) != 0)
+      if (kind == 1) {
+        CHECK((frames == 0 || f.step == last + 1)); // consecutive, none missing
+        last = f.step, ++frames;
+      }
+    INFO("killed after " << delay << " s: " << frames << " frames; " << in.truncation());
+    CHECK(frames == in.frame_count(0));
+    // No footer; an incomplete last chunk is reported, a clean chunk boundary is not.
+    CHECK(in.truncation().empty() == (in.data_end() == fs::file_size(traj)));
+    with_frames += frames > 0;
+  }
+  CHECK(with_frames >= 1);
+}
