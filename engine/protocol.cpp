@@ -109,7 +109,17 @@ private:
   void open_outlet();
   void after_step();
   void remove_arch();
-  void reinsert(std::size_t i, double& zmax, std::vector<std::uint32_t>& ids);
+  void reinsert(std::size_t i, double z_top, std::vector<std::uint32_t>& ids);
+  // The highest centre among the particles touching another particle or a wall (the
+  // packing; particles in free flight touch nothing).
+  double packing_top() const {
+    const auto touching = world_.touching();
+    const auto& p = world_.particles();
+    double z = 0.0;
+    for (std::size_t k = 0; k < p.size(); ++k)
+      if (touching[k]) z = std::max(z, p.z[k]);
+    return z;
+  }
   bool in_roi(double x, double z, double r) const;
   void record(std::uint32_t recording);
   void sample_janssen();
@@ -214,13 +224,29 @@ void SiloRun::open_outlet() {
   event(Event::Kind::outlet_opened, outlet_, {});
 }
 
-void SiloRun::reinsert(std::size_t i, double& zmax, std::vector<std::uint32_t>& ids) {
-  // Above the highest particle by 2 d (each new one above the last), random x, no overlap.
-  const double r = world_.particles().radius[i];
-  const double z = zmax + 2 * d_;
-  const Vec2 pos{rng_.uniform(r, width_ - r), z};
+void SiloRun::reinsert(std::size_t i, double z_top, std::vector<std::uint32_t>& ids) {
+  // At the top of the silo (z = H), or 2 d above the top of the packing if that is higher; x at
+  // random, drawn again until the disc overlaps nothing (the particles still falling from
+  // earlier re-insertions included), one diameter higher after every 100 draws. Reading "2 d
+  // above the highest particle" as above every particle, falling ones included, would stack
+  // each re-insertion 2 d above the previous one: in a fast discharge (5000 exits/s at D =
+  // 15 d) the insertion height then climbs by metres per second and the silo drains.
+  const auto& p = world_.particles();
+  const double r = p.radius[i];
+  double z = std::max(height_, z_top + 2 * d_);
+  Vec2 pos;
+  for (int tries = 1;; ++tries) {
+    pos = {rng_.uniform(r, width_ - r), z};
+    bool free = true;
+    for (std::size_t k = 0; k < p.size() && free; ++k) {
+      if (k == i) continue;
+      const double dx = p.x[k] - pos.x, dz = p.z[k] - pos.z, rs = p.radius[k] + r;
+      free = dx * dx + dz * dz >= rs * rs;
+    }
+    if (free) break;
+    if (tries % 100 == 0) z += d_;
+  }
   world_.place(i, pos, insert_velocity(), 0.0);
-  zmax = z;
   const std::uint32_t id = world_.particles().id[i];
   exited_[id] = 0;
   ids.push_back(id);
@@ -296,11 +322,11 @@ void SiloRun::sample_janssen() {
 }
 
 void SiloRun::log_line() {
-  std::fprintf(log_, "%llu,%.9g,%s,%.6e,%llu,%.6e,%llu,%zu,%llu\n",
+  std::fprintf(log_, "%llu,%.9g,%s,%.6e,%llu,%.6e,%llu,%zu,%llu,%.6g\n",
                (unsigned long long)world_.step_count(), world_.time(), phase_names[st_.phase],
                world_.kinetic_energy(), (unsigned long long)world_.contacts(),
                world_.max_overlap_ratio(), (unsigned long long)st_.exits, clogs_.size(),
-               (unsigned long long)st_.reinserted);
+               (unsigned long long)st_.reinserted, packing_top() / d_);
 }
 
 void SiloRun::enter(Phase p) {
@@ -393,9 +419,9 @@ void SiloRun::after_step() {
       if (p.z[i] < -q_.reinsert_drop_d * d_) drop.push_back(i);
     if (!drop.empty()) {
       std::sort(drop.begin(), drop.end(), [&](auto a, auto b) { return p.id[a] < p.id[b]; });
-      double zmax = highest();
+      const double top = packing_top();
       std::vector<std::uint32_t> ids;
-      for (auto i : drop) reinsert(i, zmax, ids);
+      for (auto i : drop) reinsert(i, top, ids);
       event(Event::Kind::reinserted, 0.0, ids);
     }
   }
@@ -688,7 +714,7 @@ RunResult SiloRun::run() {
     log_ = std::fopen(log_path.c_str(), "w");
     if (log_)
       std::fprintf(log_,
-                   "step,time,phase,kinetic_energy,contacts,max_overlap,exits,clogs,reinserted\n");
+                   "step,time,phase,kinetic_energy,contacts,max_overlap,exits,clogs,reinserted,packing_top_d\n");
   }
   if (!log_) throw TrajectoryError(log_path + ": cannot write the log");
   auto finish = [&](int code, std::string msg) {

@@ -6,7 +6,9 @@
 #include <stdexcept>
 
 #include "contact_kernels.hpp"
+#include "contact_test.hpp"
 #include "integrate.hpp"
+#include "wall_geometry.hpp"
 #include "state_io.hpp"
 
 namespace silo {
@@ -30,6 +32,20 @@ double World::kinetic_energy() const {
          0.5 * 0.4 * m * r * r * p_.w[i] * p_.w[i];
   }
   return e;
+}
+
+std::vector<std::uint8_t> World::touching() const {
+  std::vector<std::uint8_t> t(p_.size(), 0);
+  auto list = const_cast<ContactList&>(pairs_).view(); // read only
+  for (std::size_t k = 0; k < list.i.size(); ++k) {
+    const auto i = list.i[k], j = list.j[k];
+    if (in_contact(p_.x[i] - p_.x[j], p_.z[i] - p_.z[j], p_.radius[i] + p_.radius[j]))
+      t[i] = t[j] = 1;
+  }
+  for (const Wall& w : walls_)
+    for (std::size_t i = 0; i < p_.size(); ++i)
+      if (!t[i] && wall_touches(w, wall_contact(w, Vec2{p_.x[i], p_.z[i]}), p_.radius[i])) t[i] = 1;
+  return t;
 }
 
 bool World::needs_rebuild() const {

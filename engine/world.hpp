@@ -80,6 +80,8 @@ public:
   void clear_shear_history();
 
   double kinetic_energy() const; // translational + rotational, J
+  // 1 for the particles (by memory index) that overlap another particle or a wall.
+  std::vector<std::uint8_t> touching() const;
 
 private:
   void rebuild_neighbours();

@@ -115,7 +115,7 @@ def main():
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", default=os.path.join(ROOT, "runs", "beverloo"))
     args = ap.parse_args()
-    args.warmup, args.frames, args.stride = (10000, 2000, 10) if args.quick else (50000, 10000, 10)
+    args.warmup, args.frames, args.stride = (10000, 2000, 10) if args.quick else (30000, 8000, 10)
     with cf.ThreadPoolExecutor(args.jobs) as ex:
         packs = dict(zip(SEEDS, ex.map(lambda s: packing(args, s), SEEDS)))
         jobs = [ex.submit(one, args, s, o, packs[s]) for o in OUTLETS for s in SEEDS]
