@@ -27,6 +27,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--out", default=os.path.join(ROOT, "runs", "janssen"))
+    ap.add_argument("--reuse", action="store_true", help="analyse the run already in --out")
     a = ap.parse_args()
     n, h_d, frames = (3000, 80, 2000) if a.quick else (10000, 200, 10000)
     os.makedirs(a.out, exist_ok=True)
@@ -47,25 +48,28 @@ janssen_every_steps = 100
 [output]
 dir = "{a.out}"
 """)
-    r = subprocess.run([RUN, scene, "--quiet"], capture_output=True, text=True)
-    if r.returncode != 0:
-        sys.exit(r.stderr)
+    if not a.reuse:
+        r = subprocess.run([RUN, scene, "--quiet"], capture_output=True, text=True)
+        if r.returncode != 0:
+            sys.exit(r.stderr)
     with open(os.path.join(a.out, "summary.json")) as f:
         s = json.load(f)
     j = s["janssen"]
     z = j["z_d"]
     F = [0.5 * (l + rr) for l, rr in zip(j["left_N"], j["right_N"])]
-    # The pile's surface: the last bin whose force is at least 10 % of the largest.
-    fmax = max(F)
-    top = max(i for i, v in enumerate(F) if v > 0.1 * fmax)
-    sel = [i for i in range(len(z)) if z[i] >= 10 and i <= top]
+    # The pile's surface: the highest bin with a wall force at all; fit from 10 d above the
+    # base (clear of the outlet's flow) to 5 d below the surface (clear of the raining
+    # re-inserted particles' impacts).
+    top = max(i for i, v in enumerate(F) if v > 0)
+    sel = [i for i in range(len(z)) if z[i] >= 10 and z[i] <= z[top] - 5]
     x = [z[i] for i in sel]
     y = [F[i] for i in sel]
     one = [1.0] * len(x)
     ztop0 = z[top] + 1
+    # Start from the saturation seen low in the silo and a length of a silo width.
     sat, sat_err, rss_sat, dof_sat = fit(
         lambda zz, p: p[0] * (1 - math.exp(-max(p[2] - zz, 0) / p[1])), x, y, one,
-        [max(y), 30.0, ztop0])
+        [sum(y[:20]) / 20, 50.0, ztop0])
     lin, lin_err, rss_lin, dof_lin = fit(lambda zz, p: p[0] * max(p[1] - zz, 0), x, y, one,
                                          [max(y) / ztop0, ztop0])
     # F-test: the saturation's extra parameter against the residual variance.
