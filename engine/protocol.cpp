@@ -145,6 +145,7 @@ private:
   double d_, width_, height_, outlet_;
   std::vector<std::uint8_t> exited_;
   std::vector<double> radii_;
+  Frame frame_; // reused by record()
   std::vector<Clog> clogs_;
   std::vector<double> janssen_left_, janssen_right_;
   std::vector<double> record_exit_times_;
@@ -291,14 +292,22 @@ bool SiloRun::in_roi(double x, double z, double r) const {
 void SiloRun::record(std::uint32_t recording) {
   const auto t0 = std::chrono::steady_clock::now();
   const auto& p = world_.particles();
-  Frame f = recording == 0 ? capture_if(world_,
-                                        [&](std::size_t k) {
-                                          return in_roi(p.x[k], p.z[k],
-                                                        p.radius[k]); // the region of interest only
-                                        })
-                           : capture(world_);
+  Frame& f = frame_;
+  if (recording == 0) { // the region of interest only; a bounding-box test rejects most
+    const double half =
+        0.5 * q_.window() * d_ + q_.roi_margin_d * d_ + d_ * (1 + q_.polydispersity);
+    const double x0 = 0.5 * width_ - half, x1 = 0.5 * width_ + half;
+    const double z0 = -half, z1 = (q_.window() + q_.roi_margin_d + 1 + q_.polydispersity) * d_;
+    capture_if(
+        world_,
+        [&](std::size_t k) {
+          const double x = p.x[k], z = p.z[k];
+          return x > x0 && x < x1 && z > z0 && z < z1 && in_roi(x, z, p.radius[k]);
+        },
+        s_.consecutive_forces, f);
+  } else
+    f = capture(world_);
   f.recording = recording;
-  if (recording == 0 && !s_.consecutive_forces) f.fx.clear(), f.fz.clear(), f.t.clear();
   traj_->write(f);
   ++st_.frames[recording];
   st_.record_wall[recording] +=
@@ -713,8 +722,8 @@ RunResult SiloRun::run() {
     traj_ = std::make_unique<TrajectoryWriter>(traj_path, h);
     log_ = std::fopen(log_path.c_str(), "w");
     if (log_)
-      std::fprintf(log_,
-                   "step,time,phase,kinetic_energy,contacts,max_overlap,exits,clogs,reinserted,packing_top_d\n");
+      std::fprintf(log_, "step,time,phase,kinetic_energy,contacts,max_overlap,exits,clogs,"
+                         "reinserted,packing_top_d\n");
   }
   if (!log_) throw TrajectoryError(log_path + ": cannot write the log");
   auto finish = [&](int code, std::string msg) {

@@ -75,8 +75,8 @@ struct Scene {
   // measurement, docs/trajectory-size.md). Explicit scenes default to lossless.
   std::string precision = "";       // "" = the default for the kind of scene
   double quantum_position_d = 1e-6; // particle diameters (explicit scenes: of the largest)
-  double quantum_velocity = 1e-5;   // m/s
-  double quantum_omega = 1e-2;      // rad/s
+  double quantum_velocity = 1e-4;   // m/s
+  double quantum_omega = 1e-1;      // rad/s
   double quantum_force = 1e-10;     // N
   double quantum_torque = 1e-14;    // N m
   bool consecutive_forces = false;  // silo: store forces in the consecutive recording too

@@ -8,8 +8,8 @@
 #include "contact_kernels.hpp"
 #include "contact_test.hpp"
 #include "integrate.hpp"
-#include "wall_geometry.hpp"
 #include "state_io.hpp"
+#include "wall_geometry.hpp"
 
 namespace silo {
 

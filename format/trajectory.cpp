@@ -137,6 +137,30 @@ inline std::int64_t position_prediction(const Predictor& p, std::uint32_t id, in
   return p.prev[id][c] + std::llround(v * (double(step - p.step[id]) * dt) / q.position);
 }
 
+// The step range, event count and per-recording frame ranges of a chunk, as both the chunk
+// header and the footer index store them.
+void put_ranges(Out& o, const ChunkInfo& c) {
+  o.put<std::uint64_t>(c.first_step);
+  o.put<std::uint64_t>(c.last_step);
+  o.put<std::uint32_t>(c.events);
+  for (std::size_t r = 0; r < c.frames.size(); ++r) {
+    o.put<std::uint64_t>(c.first_frame[r]);
+    o.put<std::uint64_t>(c.frames[r]);
+  }
+}
+
+void get_ranges(In& r, ChunkInfo& c, std::size_t recordings) {
+  c.first_step = r.get<std::uint64_t>();
+  c.last_step = r.get<std::uint64_t>();
+  c.events = r.get<std::uint32_t>();
+  c.first_frame.resize(recordings);
+  c.frames.resize(recordings);
+  for (std::size_t k = 0; k < recordings; ++k) {
+    c.first_frame[k] = r.get<std::uint64_t>();
+    c.frames[k] = r.get<std::uint64_t>();
+  }
+}
+
 double quantum(const Precision& q, int k) {
   switch (k) {
   case 0:
@@ -198,18 +222,14 @@ struct TrajectoryWriter::Impl {
     if (cur_empty) return;
     const std::size_t bound = ZSTD_compressBound(raw.b.size());
     std::vector<unsigned char> z(bound);
-    const std::size_t zn = ZSTD_compress(z.data(), bound, raw.b.data(), raw.b.size(), 3);
+    // Level 1: the encoding already removed most redundancy; higher levels cost time for
+    // a few per cent of size.
+    const std::size_t zn = ZSTD_compress(z.data(), bound, raw.b.data(), raw.b.size(), 1);
     if (ZSTD_isError(zn)) throw TrajectoryError(path + ": compression failed");
     z.resize(zn);
     Out hdr;
     hdr.put<std::uint32_t>(chunk_tag);
-    hdr.put<std::uint64_t>(cur.first_step);
-    hdr.put<std::uint64_t>(cur.last_step);
-    hdr.put<std::uint32_t>(cur.events);
-    for (std::size_t r = 0; r < h.recordings.size(); ++r) {
-      hdr.put<std::uint64_t>(cur.first_frame[r]);
-      hdr.put<std::uint64_t>(cur.frames[r]);
-    }
+    put_ranges(hdr, cur);
     hdr.put<std::uint64_t>(raw.b.size());
     hdr.put<std::uint64_t>(zn);
     std::uint32_t crc = crc32(hdr.b.data(), hdr.b.size());
@@ -419,13 +439,7 @@ void TrajectoryWriter::close() {
   o.put<std::uint64_t>(m.index.size());
   for (const auto& c : m.index) {
     o.put<std::uint64_t>(c.offset);
-    o.put<std::uint64_t>(c.first_step);
-    o.put<std::uint64_t>(c.last_step);
-    o.put<std::uint32_t>(c.events);
-    for (std::size_t r = 0; r < m.h.recordings.size(); ++r) {
-      o.put<std::uint64_t>(c.first_frame[r]);
-      o.put<std::uint64_t>(c.frames[r]);
-    }
+    put_ranges(o, c);
     o.put<std::uint64_t>(c.stored_bytes);
     o.put<std::uint64_t>(c.raw_bytes);
   }
@@ -484,15 +498,7 @@ struct TrajectoryReader::Impl {
     tag = r.get<std::uint32_t>();
     if (tag != chunk_tag) return true;
     c.offset = off;
-    c.first_step = r.get<std::uint64_t>();
-    c.last_step = r.get<std::uint64_t>();
-    c.events = r.get<std::uint32_t>();
-    c.first_frame.resize(h.recordings.size());
-    c.frames.resize(h.recordings.size());
-    for (std::size_t k = 0; k < h.recordings.size(); ++k) {
-      c.first_frame[k] = r.get<std::uint64_t>();
-      c.frames[k] = r.get<std::uint64_t>();
-    }
+    get_ranges(r, c, h.recordings.size());
     c.raw_bytes = r.get<std::uint64_t>();
     const std::uint64_t zn = r.get<std::uint64_t>();
     crc = r.get<std::uint32_t>();
@@ -547,15 +553,7 @@ struct TrajectoryReader::Impl {
     chunks.resize(n);
     for (auto& c : chunks) {
       c.offset = r.get<std::uint64_t>();
-      c.first_step = r.get<std::uint64_t>();
-      c.last_step = r.get<std::uint64_t>();
-      c.events = r.get<std::uint32_t>();
-      c.first_frame.resize(h.recordings.size());
-      c.frames.resize(h.recordings.size());
-      for (std::size_t k = 0; k < h.recordings.size(); ++k) {
-        c.first_frame[k] = r.get<std::uint64_t>();
-        c.frames[k] = r.get<std::uint64_t>();
-      }
+      get_ranges(r, c, h.recordings.size());
       c.stored_bytes = r.get<std::uint64_t>();
       c.raw_bytes = r.get<std::uint64_t>();
       if (c.offset < data_start || c.offset + c.stored_bytes > idx) return false;

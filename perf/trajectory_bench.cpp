@@ -88,13 +88,15 @@ int synthetic(double gb, const std::string& path) {
     state = state * 6364136223846793005ull + 1442695040888963407ull;
     return double(state >> 11) * 0x1.0p-53 - 0.5;
   };
-  for (std::uint32_t k = 0; k < h.particles; ++k) f.id[k] = k, f.x[k] = 0.05 * u(), f.z[k] = 0.1 * u();
+  for (std::uint32_t k = 0; k < h.particles; ++k)
+    f.id[k] = k, f.x[k] = 0.05 * u(), f.z[k] = 0.1 * u();
   const auto frames = std::uint64_t(gb * 1e9 / (h.particles * 8.0 * 8.0));
   for (std::uint64_t s = 0; s < frames; ++s) {
     f.step = s, f.time = s * h.dt;
     for (std::uint32_t k = 0; k < h.particles; ++k) {
       f.x[k] += 1e-6 * u(), f.z[k] += 1e-6 * u();
-      f.vx[k] = u(), f.vz[k] = u(), f.w[k] = 100 * u(), f.fx[k] = 1e-4 * u(), f.fz[k] = 1e-4 * u(), f.t[k] = 1e-9 * u();
+      f.vx[k] = u(), f.vz[k] = u(), f.w[k] = 100 * u(), f.fx[k] = 1e-4 * u(), f.fz[k] = 1e-4 * u(),
+      f.t[k] = 1e-9 * u();
     }
     w.write(f);
   }
@@ -103,7 +105,8 @@ int synthetic(double gb, const std::string& path) {
 }
 
 int main(int argc, char** argv) {
-  if (argc == 4 && std::string(argv[1]) == "--synthetic-gb") return synthetic(std::stod(argv[2]), argv[3]);
+  if (argc == 4 && std::string(argv[1]) == "--synthetic-gb")
+    return synthetic(std::stod(argv[2]), argv[3]);
   if (argc != 5) {
     std::fprintf(stderr,
                  "usage: trajectory_bench LOSSLESS.bin WINDOW_D_m WINDOW_X0_m WINDOW_X1_m\n");
@@ -141,11 +144,11 @@ int main(int argc, char** argv) {
   const std::vector<Option> options = {
       {"lossless", {}},
       {"quantized", {1e-6 * d, 1e-6, 1e-3, 1e-10, 1e-14}},
-      {"quantized (default)", {1e-6 * d, 1e-5, 1e-2, 1e-10, 1e-14}},
-      {"quantized", {1e-6 * d, 1e-4, 1e-1, 1e-10, 1e-14}},
-      {"quantized", {1e-5 * d, 1e-5, 1e-2, 1e-10, 1e-14}},
-      {"quantized", {1e-4 * d, 1e-5, 1e-2, 1e-10, 1e-14}},
-      {"quantized", {1e-3 * d, 1e-5, 1e-2, 1e-10, 1e-14}},
+      {"quantized", {1e-6 * d, 1e-5, 1e-2, 1e-10, 1e-14}},
+      {"quantized (default)", {1e-6 * d, 1e-4, 1e-1, 1e-10, 1e-14}},
+      {"quantized", {1e-5 * d, 1e-4, 1e-1, 1e-10, 1e-14}},
+      {"quantized", {1e-4 * d, 1e-4, 1e-1, 1e-10, 1e-14}},
+      {"quantized", {1e-3 * d, 1e-4, 1e-1, 1e-10, 1e-14}},
       {"XTC-style: 1e-3 of d, sqrt(g d), sqrt(g/d)",
        {1e-3 * d, 1e-3 * vg, 1e-3 * wg, 1e-10, 1e-14}},
   };
