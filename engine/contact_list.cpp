@@ -2,6 +2,8 @@
 
 #include <stdexcept>
 
+#include "state_io.hpp"
+
 namespace silo {
 
 void ContactList::rebuild(const std::vector<std::uint64_t>& new_keys,
@@ -20,22 +22,17 @@ void ContactList::rebuild(const std::vector<std::uint64_t>& new_keys,
 }
 
 void ContactList::save(std::FILE* f) const {
-  const std::uint64_t n = key_.size();
-  std::fwrite(&n, sizeof n, 1, f);
-  std::fwrite(key_.data(), sizeof(std::uint64_t), n, f);
-  std::fwrite(sx_.data(), sizeof(double), n, f);
-  std::fwrite(sz_.data(), sizeof(double), n, f);
+  put_vec(f, key_);
+  put_vec(f, sx_);
+  put_vec(f, sz_);
 }
 
 void ContactList::load(std::FILE* f) {
-  std::uint64_t n = 0;
-  if (std::fread(&n, sizeof n, 1, f) != 1 || n > (std::uint64_t(1) << 36))
-    throw std::runtime_error("the state file is truncated or corrupt");
-  key_.resize(n), sx_.resize(n), sz_.resize(n);
-  if (std::fread(key_.data(), sizeof(std::uint64_t), n, f) != n ||
-      std::fread(sx_.data(), sizeof(double), n, f) != n ||
-      std::fread(sz_.data(), sizeof(double), n, f) != n)
-    throw std::runtime_error("the state file is truncated");
+  get_vec(f, key_);
+  get_vec(f, sx_);
+  get_vec(f, sz_);
+  if (sx_.size() != key_.size() || sz_.size() != key_.size())
+    throw std::runtime_error("the state file is corrupt (contact list)");
 }
 
 void ContactList::remap(std::span<const std::uint32_t> index_of_id) {

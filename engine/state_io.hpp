@@ -11,7 +11,7 @@ namespace silo {
 template <class T> void put_vec(std::FILE* f, const std::vector<T>& v) {
   const std::uint64_t n = v.size();
   std::fwrite(&n, sizeof n, 1, f);
-  std::fwrite(v.data(), sizeof(T), v.size(), f);
+  if (n) std::fwrite(v.data(), sizeof(T), v.size(), f); // (an empty vector's data() may be null)
 }
 
 template <class T> void get_vec(std::FILE* f, std::vector<T>& v) {

@@ -541,7 +541,7 @@ struct TrajectoryReader::Impl {
     std::memcpy(&idx, tail, 8);
     if (idx < data_start || idx > file_bytes - 16) return false;
     std::vector<unsigned char> b(file_bytes - 16 - idx);
-    if (!read_at(idx, b.data(), b.size()) || b.size() < 16) return false;
+    if (b.size() < 16 || !read_at(idx, b.data(), b.size())) return false;
     std::uint32_t stored_crc;
     std::memcpy(&stored_crc, b.data() + b.size() - 4, 4);
     if (crc32(b.data(), b.size() - 4) != stored_crc) return false;
