@@ -386,13 +386,11 @@ void SiloRun::after_step() {
   if (open) {
     // Exits: a centre crossing z = 0 (only possible through the outlet).
     std::vector<std::uint32_t> out;
-    std::vector<std::size_t> drop;
     for (std::size_t i = 0; i < p.size(); ++i) {
       if (!exited_[p.id[i]] && p.z[i] < 0.0) {
         exited_[p.id[i]] = 1;
         out.push_back(p.id[i]);
       }
-      if (p.z[i] < -q_.reinsert_drop_d * d_) drop.push_back(i);
     }
     if (!out.empty()) {
       std::sort(out.begin(), out.end());
@@ -423,7 +421,8 @@ void SiloRun::after_step() {
       }
     }
     // Re-insertion of everything 4 d below the outlet (exited or moved there).
-    drop.clear();
+    // (after the arch removal above, which moves particles down there too)
+    std::vector<std::size_t> drop;
     for (std::size_t i = 0; i < p.size(); ++i)
       if (p.z[i] < -q_.reinsert_drop_d * d_) drop.push_back(i);
     if (!drop.empty()) {

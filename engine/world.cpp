@@ -18,6 +18,10 @@ World::World(Particles particles, std::vector<Wall> walls, const WorldConfig& co
   wsx_.assign(walls_.size(), std::vector<double>(p_.size(), 0.0));
   wsz_.assign(walls_.size(), std::vector<double>(p_.size(), 0.0));
   for (double r : p_.radius) max_radius_ = std::max(max_radius_, r);
+  index_ids();
+}
+
+void World::index_ids() {
   std::uint32_t max_id = 0;
   for (auto i : p_.id) max_id = std::max(max_id, i);
   index_of_id_.assign(p_.size() ? std::size_t(max_id) + 1 : 0, 0);
@@ -36,9 +40,9 @@ double World::kinetic_energy() const {
 
 std::vector<std::uint8_t> World::touching() const {
   std::vector<std::uint8_t> t(p_.size(), 0);
-  auto list = const_cast<ContactList&>(pairs_).view(); // read only
-  for (std::size_t k = 0; k < list.i.size(); ++k) {
-    const auto i = list.i[k], j = list.j[k];
+  const auto pi = pairs_.first(), pj = pairs_.second();
+  for (std::size_t k = 0; k < pi.size(); ++k) {
+    const auto i = pi[k], j = pj[k];
     if (in_contact(p_.x[i] - p_.x[j], p_.z[i] - p_.z[j], p_.radius[i] + p_.radius[j]))
       t[i] = t[j] = 1;
   }
@@ -69,7 +73,6 @@ void World::rebuild_neighbours() {
   x_built_ = p_.x;
   z_built_ = p_.z;
   force_rebuild_ = false;
-  ++builds_;
 }
 
 StepFailure World::compute_forces(bool update_shear) {
@@ -91,11 +94,11 @@ StepFailure World::compute_forces(bool update_shear) {
   auto stats = pair_forces(config_.pair_law, p_.state(), pairs_.view(), p_.forces(), config_.dt,
                            update_shear);
   for (std::size_t w = 0; w < walls_.size(); ++w) {
-    std::span<double> ox, oz;
+    std::span<double> ox;
     for (std::size_t k = 0; k < tracked_.size(); ++k)
-      if (tracked_[k] == w) ox = wfx_[k], oz = wfz_[k];
+      if (tracked_[k] == w) ox = wfx_[k];
     merge(stats, wall_forces(config_.wall_law, walls_[w], p_.state(), wsx_[w], wsz_[w], p_.forces(),
-                             config_.dt, update_shear, ox, oz));
+                             config_.dt, update_shear, ox));
   }
   contacts_ = stats.contacts;
   max_overlap_ = stats.max_overlap_ratio;
@@ -137,7 +140,6 @@ void World::permute(std::span<const std::uint32_t> order) {
   for (auto& v : wsx_) apply(v);
   for (auto& v : wsz_) apply(v);
   for (auto& v : wfx_) apply(v);
-  for (auto& v : wfz_) apply(v);
   if (x_built_.size() == order.size()) apply(x_built_), apply(z_built_);
   for (std::size_t k = 0; k < p_.size(); ++k) index_of_id_[p_.id[k]] = std::uint32_t(k);
   pairs_.remap(index_of_id_);
@@ -149,7 +151,6 @@ std::size_t World::add_particle(std::uint32_t id, Vec2 x, Vec2 v, double w, doub
   for (auto& s : wsx_) s.push_back(0.0);
   for (auto& s : wsz_) s.push_back(0.0);
   for (auto& s : wfx_) s.push_back(0.0);
-  for (auto& s : wfz_) s.push_back(0.0);
   if (index_of_id_.size() <= id) index_of_id_.resize(std::size_t(id) + 1, 0);
   index_of_id_[id] = std::uint32_t(p_.size() - 1);
   max_radius_ = std::max(max_radius_, radius);
@@ -160,9 +161,8 @@ std::size_t World::add_particle(std::uint32_t id, Vec2 x, Vec2 v, double w, doub
 void World::place(std::size_t i, Vec2 x, Vec2 v, double w) {
   p_.x[i] = x.x, p_.z[i] = x.z, p_.vx[i] = v.x, p_.vz[i] = v.z, p_.w[i] = w;
   for (std::size_t k = 0; k < walls_.size(); ++k) wsx_[k][i] = 0.0, wsz_[k][i] = 0.0;
-  auto list = pairs_.view();
-  for (std::size_t k = 0; k < list.i.size(); ++k)
-    if (list.i[k] == i || list.j[k] == i) list.sx[k] = 0.0, list.sz[k] = 0.0;
+  // Its pair histories go with the forced rebuild: old partners leave the candidate list or,
+  // no longer overlapping, are zeroed by forget_separated.
   force_rebuild_ = true;
 }
 
@@ -175,7 +175,6 @@ void World::set_walls(std::vector<Wall> walls) {
 void World::track_wall_forces(std::vector<std::size_t> walls) {
   tracked_ = std::move(walls);
   wfx_.assign(tracked_.size(), std::vector<double>(p_.size(), 0.0));
-  wfz_.assign(tracked_.size(), std::vector<double>(p_.size(), 0.0));
 }
 
 void World::save(std::FILE* f) const {
@@ -188,7 +187,7 @@ void World::save(std::FILE* f) const {
   std::fwrite(&nw, sizeof nw, 1, f);
   for (const auto& w : walls_) std::fwrite(&w, sizeof w, 1, f);
   for (std::size_t k = 0; k < walls_.size(); ++k) put_vec(f, wsx_[k]), put_vec(f, wsz_[k]);
-  const std::uint64_t meta[3] = {step_, builds_, force_rebuild_ ? 1u : 0u};
+  const std::uint64_t meta[2] = {step_, force_rebuild_ ? 1u : 0u};
   std::fwrite(meta, sizeof meta, 1, f);
 }
 
@@ -207,19 +206,15 @@ void World::load(std::FILE* f) {
       throw std::runtime_error("the state file is truncated");
   wsx_.resize(nw), wsz_.resize(nw);
   for (std::size_t k = 0; k < nw; ++k) get_vec(f, wsx_[k]), get_vec(f, wsz_[k]);
-  std::uint64_t meta[3];
+  std::uint64_t meta[2];
   if (std::fread(meta, sizeof meta, 1, f) != 1)
     throw std::runtime_error("the state file is truncated");
-  step_ = meta[0], builds_ = meta[1], force_rebuild_ = meta[2] != 0;
+  step_ = meta[0], force_rebuild_ = meta[1] != 0;
   max_radius_ = 0.0;
   for (double r : p_.radius) max_radius_ = std::max(max_radius_, r);
-  std::uint32_t max_id = 0;
-  for (auto i : p_.id) max_id = std::max(max_id, i);
-  index_of_id_.assign(p_.size() ? std::size_t(max_id) + 1 : 0, 0);
-  for (std::size_t k = 0; k < p_.size(); ++k) index_of_id_[p_.id[k]] = std::uint32_t(k);
+  index_ids();
   pairs_.remap(index_of_id_);
   for (auto& v : wfx_) v.assign(p_.size(), 0.0);
-  for (auto& v : wfz_) v.assign(p_.size(), 0.0);
 }
 
 void World::clear_shear_history() {

@@ -47,11 +47,10 @@ public:
   void place(std::size_t i, Vec2 x, Vec2 v, double w);
   // Replaces the walls (opening the outlet); wall histories start afresh.
   void set_walls(std::vector<Wall> walls);
-  // Per-particle force of wall w in the last evaluation (x, z), when requested.
+  // The x component of the per-particle force of the walls listed (the k-th of them in
+  // wall_force_x(k)), from the last evaluation.
   void track_wall_forces(std::vector<std::size_t> walls);
   std::span<const double> wall_force_x(std::size_t k) const { return wfx_[k]; }
-  std::span<const double> wall_force_z(std::size_t k) const { return wfz_[k]; }
-  const std::vector<std::size_t>& tracked_walls() const { return tracked_; }
   std::size_t index_of(std::uint32_t id) const { return index_of_id_[id]; }
 
   // The complete dynamic state, for checkpoints and saved packings (binary, this build's
@@ -72,9 +71,6 @@ public:
   double time() const { return double(step_) * config_.dt; }
   std::uint64_t contacts() const { return contacts_; }
   double max_overlap_ratio() const { return max_overlap_; }
-  std::uint64_t neighbour_builds() const { return builds_; }
-  // Wall shear of particle at memory index i against wall w.
-  Vec2 wall_shear(std::size_t w, std::size_t i) const { return {wsx_[w][i], wsz_[w][i]}; }
   const ContactList& pairs() const { return pairs_; }
   // Forgets every tangential history (tests use it to show that the history matters).
   void clear_shear_history();
@@ -85,6 +81,7 @@ public:
 
 private:
   void rebuild_neighbours();
+  void index_ids(); // index_of_id_ from p_.id
   bool needs_rebuild() const;
   StepFailure compute_forces(bool update_shear);
 
@@ -95,13 +92,13 @@ private:
   CellGrid grid_;
   std::vector<std::vector<double>> wsx_, wsz_;
   std::vector<std::size_t> tracked_;
-  std::vector<std::vector<double>> wfx_, wfz_;
+  std::vector<std::vector<double>> wfx_;
   bool force_rebuild_ = false;
   std::vector<double> x_built_, z_built_;
   std::vector<std::uint32_t> index_of_id_;
   std::vector<std::uint64_t> keys_;
   double max_radius_ = 0.0;
-  std::uint64_t step_ = 0, contacts_ = 0, builds_ = 0;
+  std::uint64_t step_ = 0, contacts_ = 0;
   double max_overlap_ = 0.0;
 };
 

@@ -66,14 +66,15 @@ ContactStats wall_forces(const ContactLaw& law, const Wall& wall, const PlanarSt
                          std::span<double> out_fz) {
   ContactStats stats;
   const std::size_t n = p.x.size();
-  const bool out = !out_fx.empty();
+  const bool out_x = !out_fx.empty(), out_z = !out_fz.empty();
   for (std::size_t i = 0; i < n; ++i) {
     const double ri = p.radius[i];
     const WallContact wc = wall_contact(wall, Vec2{p.x[i], p.z[i]});
     if (!wall_touches(wall, wc, ri)) {
       sx[i] = 0.0;
       sz[i] = 0.0;
-      if (out) out_fx[i] = 0.0, out_fz[i] = 0.0;
+      if (out_x) out_fx[i] = 0.0;
+      if (out_z) out_fz[i] = 0.0;
       continue;
     }
     ++stats.contacts;
@@ -95,7 +96,8 @@ ContactStats wall_forces(const ContactLaw& law, const Wall& wall, const PlanarSt
     f.fx[i] += c.force.x;
     f.fz[i] += c.force.z;
     f.t[i] += -ci * c.n_cross_ft;
-    if (out) out_fx[i] = c.force.x, out_fz[i] = c.force.z;
+    if (out_x) out_fx[i] = c.force.x;
+    if (out_z) out_fz[i] = c.force.z;
     const double ratio = delta / ri;
     if (!(ratio <= stats.max_overlap_ratio)) stats.max_overlap_ratio = ratio;
   }

@@ -19,7 +19,8 @@ ContactStats pair_forces(const ContactLaw& law, const PlanarState& p, PairListVi
 void forget_separated(const PlanarState& p, PairListView list);
 
 // Adds the forces of one wall on every particle; sx, sz are that wall's per-particle shear.
-// When out_fx, out_fz are not empty they receive each particle's force from this wall.
+// Each of out_fx, out_fz that is not empty receives that component of each particle's force
+// from this wall.
 ContactStats wall_forces(const ContactLaw& law, const Wall& wall, const PlanarState& p,
                          std::span<double> sx, std::span<double> sz, const PlanarForces& f,
                          double dt, bool update_shear, std::span<double> out_fx = {},
