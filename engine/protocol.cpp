@@ -10,6 +10,8 @@
 #include <sstream>
 #include <unistd.h>
 
+#include "cell_grid.hpp"
+#include "contact_test.hpp"
 #include "recorder.hpp"
 #include "rng.hpp"
 #include "state_io.hpp"
@@ -149,6 +151,15 @@ private:
   std::vector<Clog> clogs_;
   std::vector<double> janssen_left_, janssen_right_;
   std::vector<double> record_exit_times_;
+  // Check mode (record.count_collisions): the engine's own count of new contacts in the window
+  // at every consecutive frame, from its pair list, for comparison with silo_replay.
+  void count_collisions();
+  std::vector<std::uint64_t> eng_touching_;   // touching pairs at the previous frame
+  std::vector<std::uint32_t> eng_teleported_; // ids moved since the previous frame
+  std::vector<double> eng_collisions_;        // times of the window's new contacts
+  std::vector<double> eng_clogged_;           // [onset, flowing again) pairs
+  std::uint32_t eng_clog_open_ = 0;
+  bool eng_started_ = false;
   std::unique_ptr<TrajectoryWriter> traj_;
   std::FILE* log_ = nullptr;
   std::string failure_, report_;
@@ -251,6 +262,7 @@ void SiloRun::reinsert(std::size_t i, double z_top, std::vector<std::uint32_t>& 
   const std::uint32_t id = world_.particles().id[i];
   exited_[id] = 0;
   ids.push_back(id);
+  if (q_.count_collisions) eng_teleported_.push_back(id);
   ++st_.reinserted;
 }
 
@@ -273,7 +285,9 @@ void SiloRun::remove_arch() {
     world_.place(idx[k], pos, {0.0, 0.0}, 0.0);
     exited_[p.id[idx[k]]] = 1; // moved, not exited: never counted as an exit
     ids.push_back(p.id[idx[k]]);
+    if (q_.count_collisions) eng_teleported_.push_back(p.id[idx[k]]);
   }
+  if (eng_clog_open_) eng_clogged_.back() = world_.time();
   event(Event::Kind::arch_removed, double(st_.exits_since_removal), ids);
   ++st_.layers_removed;
   st_.waiting_for_exit = 1;
@@ -308,10 +322,46 @@ void SiloRun::record(std::uint32_t recording) {
   } else
     f = capture(world_);
   f.recording = recording;
+  if (recording == 0 && q_.count_collisions) count_collisions();
   traj_->write(f);
   ++st_.frames[recording];
   st_.record_wall[recording] +=
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+void SiloRun::count_collisions() {
+  // The engine's contact set: the pairs of its candidate list (which holds every touching
+  // pair) that pass the contact test at the present positions, as sorted stable-id keys.
+  const auto& p = world_.particles();
+  const auto& list = world_.pairs();
+  auto a = list.first(), b = list.second();
+  std::vector<std::uint64_t> now;
+  for (std::size_t k = 0; k < list.size(); ++k) {
+    const std::uint32_t i = a[k], j = b[k];
+    if (in_contact(p.x[i] - p.x[j], p.z[i] - p.z[j], p.radius[i] + p.radius[j]))
+      now.push_back(pair_key(p.id[i], p.id[j]));
+  }
+  std::sort(now.begin(), now.end());
+  if (eng_started_) {
+    std::sort(eng_teleported_.begin(), eng_teleported_.end());
+    const double D = q_.window() * d_, x0 = 0.5 * (width_ - D), x1 = 0.5 * (width_ + D);
+    for (auto key : now) {
+      if (std::binary_search(eng_touching_.begin(), eng_touching_.end(), key)) continue;
+      const auto ia = std::uint32_t(key >> 32), ib = std::uint32_t(key & 0xffffffffu);
+      if (std::binary_search(eng_teleported_.begin(), eng_teleported_.end(), ia) ||
+          std::binary_search(eng_teleported_.begin(), eng_teleported_.end(), ib))
+        continue;
+      const std::size_t i = world_.index_of(ia), j = world_.index_of(ib);
+      const double dx = p.x[j] - p.x[i], dz = p.z[j] - p.z[i];
+      const double dist = std::sqrt(dx * dx + dz * dz);
+      const double s = (p.radius[i] - 0.5 * (p.radius[i] + p.radius[j] - dist)) / dist;
+      const double cx = p.x[i] + s * dx, cz = p.z[i] + s * dz;
+      if (cx >= x0 && cx <= x1 && cz >= 0.0 && cz <= D) eng_collisions_.push_back(world_.time());
+    }
+  }
+  eng_started_ = true;
+  eng_touching_ = std::move(now);
+  eng_teleported_.clear();
 }
 
 void SiloRun::sample_janssen() {
@@ -399,6 +449,7 @@ void SiloRun::after_step() {
       st_.last_exit_time = t;
       st_.waiting_for_exit = 0;
       st_.layers_removed = 0;
+      eng_clog_open_ = 0;
       if (st_.phase >= record_consecutive)
         record_exit_times_.insert(record_exit_times_.end(), out.size(), t);
       event(Event::Kind::exited, 0.0, out);
@@ -407,6 +458,11 @@ void SiloRun::after_step() {
     if (st_.exits_since_removal > 0 && world_.kinetic_energy() <= q_.clog_energy) {
       clogs_.push_back({st_.last_exit_time, world_.step_count(), t, st_.exits_since_removal});
       event(Event::Kind::clog_onset, st_.last_exit_time, {});
+      if (q_.count_collisions) {
+        eng_clogged_.push_back(st_.last_exit_time);
+        eng_clogged_.push_back(INFINITY);
+        eng_clog_open_ = 1;
+      }
       if (st_.phase >= record_consecutive)
         st_.clogged_in_record += t - std::max(st_.last_exit_time, st_.record_start);
       remove_arch();
@@ -511,6 +567,10 @@ void SiloRun::save_state(const std::string& path) {
   put_vec(f, janssen_right_);
   put_vec(f, record_exit_times_);
   put_vec(f, radii_);
+  put_vec(f, eng_touching_), put_vec(f, eng_teleported_), put_vec(f, eng_collisions_);
+  put_vec(f, eng_clogged_);
+  const std::uint32_t eng_flags[2] = {eng_clog_open_, eng_started_ ? 1u : 0u};
+  std::fwrite(eng_flags, sizeof eng_flags, 1, f);
   put_vec(f, traj_->pending());
   const std::uint64_t offsets[2] = {traj_->offset(), std::uint64_t(std::ftell(log_))};
   std::fwrite(offsets, sizeof offsets, 1, f);
@@ -561,6 +621,12 @@ void SiloRun::load_state(const std::string& path, bool packing) {
     std::vector<double> radii;
     get_vec(f, exited), get_vec(f, clogs), get_vec(f, jl), get_vec(f, jr), get_vec(f, times);
     get_vec(f, radii);
+    std::vector<std::uint64_t> e_touching;
+    std::vector<std::uint32_t> e_teleported;
+    std::vector<double> e_coll, e_clogged;
+    get_vec(f, e_touching), get_vec(f, e_teleported), get_vec(f, e_coll), get_vec(f, e_clogged);
+    std::uint32_t eng_flags[2];
+    if (std::fread(eng_flags, sizeof eng_flags, 1, f) != 1) throw std::runtime_error("truncated");
     std::vector<unsigned char> pending;
     get_vec(f, pending);
     std::uint64_t offsets[2];
@@ -588,6 +654,8 @@ void SiloRun::load_state(const std::string& path, bool packing) {
       traj_ = std::make_unique<TrajectoryWriter>((fs::path(s_.out_dir) / "traj.bin").string(),
                                                  offsets[0], pending);
       radii_ = radii;
+      eng_touching_ = e_touching, eng_teleported_ = e_teleported, eng_collisions_ = e_coll;
+      eng_clogged_ = e_clogged, eng_clog_open_ = eng_flags[0], eng_started_ = eng_flags[1] != 0;
       if (truncate((fs::path(s_.out_dir) / "log.csv").c_str(), off_t(offsets[1])) != 0)
         throw std::runtime_error("cannot cut log.csv back to the checkpoint");
     }
@@ -653,6 +721,17 @@ void SiloRun::write_summary(double wall) {
                "\"stderr\": %.3g, \"stderr_kg_per_second\": %.3g, \"flowing_seconds\": %.6g, "
                "\"exits\": %zu, \"blocks\": %d},\n",
                rate, rate * m_mean, err, err * m_mean, flowing, record_exit_times_.size(), blocks);
+  if (q_.count_collisions) {
+    std::uint64_t flowing_new = 0;
+    for (double t : eng_collisions_) {
+      bool clogged = false;
+      for (std::size_t k = 0; k + 1 < eng_clogged_.size(); k += 2)
+        clogged = clogged || (t >= eng_clogged_[k] && t < eng_clogged_[k + 1]);
+      flowing_new += clogged ? 0 : 1;
+    }
+    std::fprintf(f, "  \"engine_collisions\": {\"window_new_contacts\": %llu, \"all\": %zu},\n",
+                 (unsigned long long)flowing_new, eng_collisions_.size());
+  }
   std::fprintf(f, "  \"exits\": %llu,\n  \"reinserted\": %llu,\n  \"clog_unresolved\": %s,\n",
                (unsigned long long)st_.exits, (unsigned long long)st_.reinserted,
                st_.unresolved ? "true" : "false");
@@ -678,6 +757,13 @@ void SiloRun::write_summary(double wall) {
     std::fprintf(f, "%s%.6g", b ? ", " : "", janssen_right_[b] / ns);
   std::fprintf(f, "]}\n}\n");
   std::fclose(f);
+  // The same profile as CSV, for silo_replay's plot.
+  if (std::FILE* j = std::fopen((fs::path(s_.out_dir) / "janssen.csv").string().c_str(), "w")) {
+    std::fprintf(j, "z_d,left_N,right_N\n");
+    for (std::size_t b = 0; b < nb; ++b)
+      std::fprintf(j, "%.1f,%.9g,%.9g\n", b + 0.5, janssen_left_[b] / ns, janssen_right_[b] / ns);
+    std::fclose(j);
+  }
   double mean_avalanche = 0;
   for (const auto& c : clogs_) mean_avalanche += double(c.avalanche) / double(clogs_.size());
   char buf[600];

@@ -198,7 +198,7 @@ void parse_silo(Parser& p, const toml::table& root, Scene& s) {
     const std::string R = "record";
     p.keys(*r, R,
            {"consecutive_frames", "stride_steps", "window_d", "roi_margin_d", "average_frames",
-            "average_every_steps", "janssen_every_steps"});
+            "average_every_steps", "janssen_every_steps", "count_collisions"});
     o.consecutive_frames = p.count(*r, R, "consecutive_frames", o.consecutive_frames, 0);
     o.stride_steps = p.count(*r, R, "stride_steps", o.stride_steps, 1);
     o.window_d = p.number(*r, R, "window_d", o.window_d, non_negative);
@@ -206,6 +206,7 @@ void parse_silo(Parser& p, const toml::table& root, Scene& s) {
     o.average_frames = p.count(*r, R, "average_frames", o.average_frames, 0);
     o.average_every_steps = p.count(*r, R, "average_every_steps", o.average_every_steps, 1);
     o.janssen_every_steps = p.count(*r, R, "janssen_every_steps", o.janssen_every_steps, 1);
+    o.count_collisions = p.boolean(*r, R, "count_collisions", o.count_collisions);
   }
 }
 
@@ -503,7 +504,8 @@ std::string Scene::resolved_toml() const {
       << "\nstride_steps = " << q.stride_steps << "\nwindow_d = " << fmt(q.window())
       << "\nroi_margin_d = " << fmt(q.roi_margin_d) << "\naverage_frames = " << q.average_frames
       << "\naverage_every_steps = " << q.average_every_steps
-      << "\njanssen_every_steps = " << q.janssen_every_steps << "\n";
+      << "\njanssen_every_steps = " << q.janssen_every_steps
+      << "\ncount_collisions = " << (q.count_collisions ? "true" : "false") << "\n";
   }
   for (const auto& p : particles)
     o << "[[particles]]\ndiameter = " << fmt(p.diameter) << "\nposition = " << v2(p.position)

@@ -56,6 +56,7 @@ struct SiloSpec {
   std::uint64_t average_every_steps = 1000;
   std::uint64_t janssen_every_steps = 100;
 
+  bool count_collisions = false; // check mode: the engine counts the window's new contacts
   double window() const { return window_d > 0.0 ? window_d : outlet_d; }
 };
 

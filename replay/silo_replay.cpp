@@ -1,5 +1,7 @@
-// silo_replay: reads trajectories. `info` describes a file; --export writes its frames as
-// CSV, LAMMPS dump text (OVITO) or VTK PolyData with a .pvd time index (ParaView).
+// silo_replay: reads trajectories. Without --export it analyses them (SPEC section 5: replay.json,
+// CSVs and plots per run, a sweep table and fits over several runs; --snapshot pictures);
+// `info` describes a file; --export writes its frames as CSV, LAMMPS dump text (OVITO) or VTK
+// PolyData with a .pvd time index (ParaView).
 #include <algorithm>
 #include <charconv>
 #include <cstdio>
@@ -11,6 +13,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "analysis.hpp"
+#include "report.hpp"
 #include "trajectory.hpp"
 
 namespace {
@@ -265,19 +269,82 @@ void info(silo::TrajectoryReader& in, const std::string& path) {
 
 } // namespace
 
+namespace {
+
+silo::Results analyse(const std::string& path, const silo::AnalysisOptions& opt) {
+  silo::TrajectoryReader in(path);
+  if (!in.truncation().empty())
+    std::fprintf(stderr, "silo_replay: warning: %s: %s; analysing what is complete\n", path.c_str(),
+                 in.truncation().c_str());
+  if (auto why = silo::analysis_precheck(in, opt); !why.empty()) throw Usage(path + ": " + why);
+  silo::Analysis a(in.header(), opt);
+  silo::Frame f;
+  silo::Event e;
+  int kind;
+  while ((kind = in.next(f, e)) != 0) {
+    if (kind == 1)
+      a.add(f);
+    else
+      a.add(e);
+  }
+  try {
+    return a.finish();
+  } catch (const silo::ReplayError& err) {
+    throw Usage(path + ": " + err.what());
+  }
+}
+
+// The run's Janssen profile (janssen.csv, written by silo_run beside the trajectory), plotted.
+void janssen(const fs::path& run_dir, const fs::path& out, std::vector<std::string>& plots) {
+  const fs::path src = run_dir / "janssen.csv";
+  if (!fs::exists(src)) return;
+  if (fs::weakly_canonical(src) != fs::weakly_canonical(out / "janssen.csv"))
+    fs::copy_file(src, out / "janssen.csv", fs::copy_options::overwrite_existing);
+  silo::write_plot(out, "janssen",
+                   "set xlabel 'height of the contact [d]'\nset ylabel 'horizontal wall force per "
+                   "1 d bin [N]'\nplot 'janssen.csv' skip 1 using 1:2 with lines title 'left "
+                   "wall', '' skip 1 using 1:3 with lines title 'right wall'");
+  plots.push_back("janssen");
+}
+
+} // namespace
+
 int main(int argc, char** argv) {
-  CLI::App app{"silo_replay: reads silo trajectories.\n"
+  CLI::App app{"silo_replay: analyses and reads silo trajectories.\n"
+               "  silo_replay traj.bin [--window D] [--out DIR]      analyse one run\n"
+               "  silo_replay runs/*/traj.bin [--out DIR]            analyse a sweep\n"
+               "  silo_replay traj.bin --snapshot STEP [--out DIR]   pictures of one frame\n"
                "  silo_replay info traj.bin\n"
                "  silo_replay traj.bin --export csv|lammps|vtk [--recording NAME] [--frames A:B] "
                "[--out DIR]"};
-  std::string first, second, format, out_dir, recording, frames;
-  app.add_option("command_or_trajectory", first, "`info`, or the trajectory to export")->required();
-  app.add_option("trajectory", second, "the trajectory (after `info`)");
+  std::vector<std::string> args;
+  std::string format, out_dir, recording, frames;
+  silo::AnalysisOptions opt;
+  std::uint64_t snapshot = 0;
+  bool no_plots = false;
+  app.add_option("command_or_trajectories", args,
+                 "`info` and a trajectory, or the trajectories to analyse or export")
+      ->required();
+  app.add_option("--window", opt.window_d,
+                 "side D of the square window above the outlet, in particle diameters "
+                 "(default: the scene's outlet)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--subsample", opt.subsample,
+                 "analyse every K-th consecutive frame (to measure what a coarser stride misses)")
+      ->check(CLI::Range(std::uint64_t(1), std::uint64_t(1000000)));
+  app.add_flag("--allow-coarse-stride", opt.allow_coarse_stride,
+               "analyse even when most contacts last a single frame");
+  auto* snap = app.add_option("--snapshot", snapshot,
+                              "pictures of the silo and the outlet region at the recorded frame "
+                              "nearest this step");
+  app.add_flag("--no-plots", no_plots, "write the data and the gnuplot scripts, draw nothing");
   app.add_option("--export", format, "write the frames in this format")
       ->check(CLI::IsMember({"csv", "lammps", "vtk"}));
   app.add_option("--recording", recording, "only this recording (default: all)");
   app.add_option("--frames", frames, "only frames A (inclusive) to B (exclusive) of the recording");
-  app.add_option("--out", out_dir, "output folder (CSV: standard output when absent)");
+  app.add_option("--out", out_dir,
+                 "output folder (analysis: default beside the trajectory; CSV export: standard "
+                 "output when absent)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -285,38 +352,82 @@ int main(int argc, char** argv) {
     return code == 0 ? exit_ok : exit_invalid_input;
   }
   try {
+    const std::string first = args.front();
     if (first == "info") {
-      if (second.empty()) throw Usage("info: which trajectory? silo_replay info traj.bin");
-      silo::TrajectoryReader in(second);
+      if (args.size() < 2) throw Usage("info: which trajectory? silo_replay info traj.bin");
+      if (args.size() > 2) throw Usage("info: one trajectory at a time");
+      silo::TrajectoryReader in(args[1]);
       if (!in.truncation().empty())
-        std::fprintf(stderr, "silo_replay: warning: %s: %s\n", second.c_str(),
+        std::fprintf(stderr, "silo_replay: warning: %s: %s\n", args[1].c_str(),
                      in.truncation().c_str());
-      info(in, second);
+      info(in, args[1]);
       return exit_ok;
     }
-    if (!second.empty()) throw Usage("unexpected argument '" + second + "'");
-    if (format.empty()) throw Usage("nothing to do: give --export csv|lammps|vtk, or use `info`");
-    silo::TrajectoryReader in(first);
-    if (!in.truncation().empty())
-      std::fprintf(stderr, "silo_replay: warning: %s: %s; exporting what is complete\n",
-                   first.c_str(), in.truncation().c_str());
-    const Selection sel = select(in, first, recording, frames);
-    if (format != "csv" && out_dir.empty()) throw Usage("--export " + format + " needs --out DIR");
-    if (!out_dir.empty()) fs::create_directories(out_dir);
-    if (format == "csv") {
-      std::FILE* out = out_dir.empty() ? stdout : create(fs::path(out_dir) / "traj.csv");
-      export_csv(in, sel, out);
-      if (out != stdout) std::fclose(out);
-    } else if (format == "lammps") {
-      export_lammps(in, sel, out_dir);
-    } else {
-      export_vtk(in, sel, out_dir);
+    if (!format.empty()) {
+      if (args.size() > 1) throw Usage("--export: one trajectory at a time");
+      silo::TrajectoryReader in(first);
+      if (!in.truncation().empty())
+        std::fprintf(stderr, "silo_replay: warning: %s: %s; exporting what is complete\n",
+                     first.c_str(), in.truncation().c_str());
+      const Selection sel = select(in, first, recording, frames);
+      if (format != "csv" && out_dir.empty())
+        throw Usage("--export " + format + " needs --out DIR");
+      if (!out_dir.empty()) fs::create_directories(out_dir);
+      if (format == "csv") {
+        std::FILE* out = out_dir.empty() ? stdout : create(fs::path(out_dir) / "traj.csv");
+        export_csv(in, sel, out);
+        if (out != stdout) std::fclose(out);
+      } else if (format == "lammps") {
+        export_lammps(in, sel, out_dir);
+      } else {
+        export_vtk(in, sel, out_dir);
+      }
+      return exit_ok;
+    }
+    if (!recording.empty() || !frames.empty())
+      throw Usage("--recording and --frames go with --export");
+    auto beside = [](const std::string& p) {
+      const fs::path d = fs::path(p).parent_path();
+      return d.empty() ? fs::path(".") : d;
+    };
+    if (*snap) {
+      if (args.size() > 1) throw Usage("--snapshot: one trajectory at a time");
+      silo::TrajectoryReader in(first);
+      try {
+        silo::write_snapshot(in, snapshot, out_dir.empty() ? beside(first) : fs::path(out_dir),
+                             !no_plots);
+      } catch (const silo::ReplayError& e) {
+        throw Usage(first + ": " + e.what());
+      }
+      return exit_ok;
+    }
+    std::vector<silo::Results> runs;
+    for (const auto& path : args) {
+      fs::path dir = out_dir.empty() ? beside(path) : fs::path(out_dir);
+      if (args.size() > 1 && !out_dir.empty()) dir /= fs::path(path).parent_path().filename();
+      silo::Results r = analyse(path, opt);
+      auto plots = silo::write_run(r, path, dir);
+      janssen(beside(path), dir, plots);
+      if (!no_plots) silo::draw_plots(dir, plots);
+      silo::print_headline(r, path);
+      std::printf("  outputs: %s\n", (dir / "replay.json").string().c_str());
+      runs.push_back(std::move(r));
+    }
+    if (runs.size() > 1) {
+      fs::path dir = out_dir.empty() ? beside(args.front()).parent_path() : fs::path(out_dir);
+      if (dir.empty()) dir = ".";
+      silo::write_sweep(runs, args, dir, !no_plots);
+      std::printf("sweep of %zu runs: %s and %s\n", runs.size(),
+                  (dir / "sweep.csv").string().c_str(), (dir / "sweep.json").string().c_str());
     }
     return exit_ok;
   } catch (const Usage& e) {
     std::fprintf(stderr, "silo_replay: %s\n", e.what());
     return exit_invalid_input;
   } catch (const silo::TrajectoryError& e) {
+    std::fprintf(stderr, "silo_replay: %s\n", e.what());
+    return exit_invalid_input;
+  } catch (const silo::ReplayError& e) {
     std::fprintf(stderr, "silo_replay: %s\n", e.what());
     return exit_invalid_input;
   } catch (const std::exception& e) {

@@ -2,7 +2,7 @@
 file(GLOB_RECURSE SILO_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
 add_executable(silo_tests main.cpp ${SILO_TEST_SOURCES})
 target_include_directories(silo_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(silo_tests PRIVATE silo_engine Catch2::Catch2)
+target_link_libraries(silo_tests PRIVATE silo_engine silo_analysis Catch2::Catch2)
 target_compile_definitions(silo_tests PRIVATE
   SILO_REFERENCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/reference"
   SILO_RUN_EXE="$<TARGET_FILE:silo_run>"
