@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "cell_grid.hpp"
+#include "contacts.hpp"
 #include "trajectory.hpp"
 
 using namespace silo;
@@ -27,36 +27,23 @@ struct Contacts {
   std::uint64_t collisions_in_window = 0;
 };
 
+// The replay's own contact matrix and contact point (replay/contacts.hpp): one definition.
 Contacts contacts(const std::vector<Frame>& frames, const std::vector<double>& radius, double wx0,
                   double wx1, double wz1) {
   Contacts c;
-  CellGrid grid;
-  std::vector<double> r;
+  ContactFinder finder;
   std::vector<std::uint64_t> keys;
   for (std::size_t t = 0; t < frames.size(); ++t) {
     const Frame& f = frames[t];
-    r.resize(f.size());
-    for (std::size_t k = 0; k < f.size(); ++k) r[k] = radius[f.id[k]];
-    double rmax = 0;
-    for (double v : r) rmax = std::max(rmax, v);
-    grid.build(f.x, f.z, 2 * rmax);
-    keys.clear();
-    grid.candidate_pairs(f.x, f.z, r, f.id, 0.0, keys); // skin 0: exactly the contact test
-    std::sort(keys.begin(), keys.end());
+    finder.find(f, radius, keys);
     if (t > 0) {
       const auto& prev = c.per_frame.back();
-      // Positions by id for the contact point.
-      for (auto key : keys) {
-        if (std::binary_search(prev.begin(), prev.end(), key)) continue;
-        const auto a = std::uint32_t(key >> 32), b = std::uint32_t(key & 0xffffffffu);
-        const auto ia = std::lower_bound(f.id.begin(), f.id.end(), a) - f.id.begin();
-        const auto ib = std::lower_bound(f.id.begin(), f.id.end(), b) - f.id.begin();
-        const double dx = f.x[ib] - f.x[ia], dz = f.z[ib] - f.z[ia];
-        const double dist = std::sqrt(dx * dx + dz * dz);
-        const double ra = radius[a], rb = radius[b];
-        const double s = (ra - 0.5 * (ra + rb - dist)) / dist;
-        const double px = f.x[ia] + s * dx, pz = f.z[ia] + s * dz;
-        if (px >= wx0 && px <= wx1 && pz >= 0.0 && pz <= wz1) ++c.collisions_in_window;
+      const auto& r = finder.radius();
+      for (std::size_t k = 0; k < keys.size(); ++k) {
+        if (std::binary_search(prev.begin(), prev.end(), keys[k])) continue;
+        const auto a = finder.first()[k], b = finder.second()[k];
+        const Point p = contact_point(f.x[a], f.z[a], r[a], f.x[b], f.z[b], r[b]);
+        if (p.x >= wx0 && p.x <= wx1 && p.z >= 0.0 && p.z <= wz1) ++c.collisions_in_window;
       }
     }
     c.per_frame.push_back(keys);

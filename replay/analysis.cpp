@@ -104,7 +104,6 @@ Analysis::Analysis(const TrajectoryHeader& h, const AnalysisOptions& opt) : h_(h
   if (recording_index(h, "consecutive") == UINT32_MAX)
     throw ReplayError("the trajectory has no `consecutive` recording");
   teleported_.assign(h.radius.size(), 0);
-  pos_of_id_.assign(h.radius.size(), 0);
   nlayer_ = std::max<std::size_t>(1, std::size_t(std::floor(r_.window_d)));
   nbin_ = std::max<std::size_t>(1, std::size_t(std::ceil(2 * r_.window_d - 1e-9)));
   for (auto* v : {&p_n_, &p_vz_, &p_vx_, &p_vx2_, &p_vz2_, &p_area_})
@@ -156,7 +155,6 @@ void Analysis::add(const Frame& f) {
 
   finder_.find(f, h_.radius, keys_);
   const auto& rad = finder_.radius();
-  for (std::size_t k = 0; k < n; ++k) pos_of_id_[f.id[k]] = std::uint32_t(k);
 
   FrameRow row{};
   row.time = f.time;
@@ -175,14 +173,19 @@ void Analysis::add(const Frame& f) {
   for (std::size_t i = 0; i < keys_.size(); ++i) {
     const std::uint64_t key = keys_[i];
     while (j < prev_keys_.size() && prev_keys_[j] < key) ended(j++);
-    const std::uint32_t a = pos_of_id_[key_lo(key)], b = pos_of_id_[key_hi(key)];
-    const Point p = contact_point(f.x[a], f.z[a], rad[a], f.x[b], f.z[b], rad[b]);
-    const bool in = p.x >= x0 && p.x <= x1 && p.z >= 0.0 && p.z <= D;
-    if (in) {
-      const double dx = f.x[b] - f.x[a], dz = f.z[b] - f.z[a];
-      lens += lens_area(rad[a], rad[b], std::sqrt(dx * dx + dz * dz));
+    const std::uint32_t a = finder_.first()[i], b = finder_.second()[i];
+    const bool continuing = j < prev_keys_.size() && prev_keys_[j] == key;
+    // The contact point only where it is needed: a new contact, or the lens for phi.
+    bool in = false;
+    if (!continuing || !opt_.collisions_only) {
+      const Point p = contact_point(f.x[a], f.z[a], rad[a], f.x[b], f.z[b], rad[b]);
+      in = p.x >= x0 && p.x <= x1 && p.z >= 0.0 && p.z <= D;
+      if (in && !opt_.collisions_only) {
+        const double dx = f.x[b] - f.x[a], dz = f.z[b] - f.z[a];
+        lens += lens_area(rad[a], rad[b], std::sqrt(dx * dx + dz * dz));
+      }
     }
-    if (j < prev_keys_.size() && prev_keys_[j] == key) { // continuing
+    if (continuing) {
       start_.push_back(prev_start_[j]);
       inwin_.push_back(prev_inwin_[j]);
       ++j;
@@ -199,6 +202,11 @@ void Analysis::add(const Frame& f) {
     }
   }
   while (j < prev_keys_.size()) ended(j++);
+  if (opt_.collisions_only) {
+    rows_.push_back(row);
+    end_frame(f.step);
+    return;
+  }
 
   // Window: area, velocities, temperature; the outlet cell; profiles.
   double area = 0.0, svx = 0, svz = 0;
@@ -249,10 +257,14 @@ void Analysis::add(const Frame& f) {
   }
   for (std::size_t s = row.sample_begin; s < vz_.size(); ++s) vz_[s] -= row.vz;
   rows_.push_back(row);
+  end_frame(f.step);
+}
+
+void Analysis::end_frame(std::uint64_t step) {
   for (auto id : teleported_list_) teleported_[id] = 0;
   teleported_list_.clear();
   prev_keys_.swap(keys_), prev_start_.swap(start_), prev_inwin_.swap(inwin_);
-  prev_step_ = f.step;
+  prev_step_ = step;
   ++index_;
 }
 
@@ -268,10 +280,13 @@ VelocityPdf pdf_of(std::vector<double> v) {
   return p;
 }
 
-FitResult loglog_slope(const Histogram& h, std::size_t min_count) {
+// The slope of the PDF's tail in log-log: bins whose lower edge is at or above the median lag
+// (below it, rattling contacts that break and re-form within a few steps dominate), with at
+// least min_count lags each.
+FitResult loglog_slope(const Histogram& h, std::size_t min_count, double from) {
   std::vector<double> x, y, s;
   for (std::size_t b = 0; b < h.counts.size(); ++b) {
-    if (h.counts[b] < double(min_count)) continue;
+    if (h.counts[b] < double(min_count) || h.edges[b] < from) continue;
     x.push_back(std::log10(std::sqrt(h.edges[b] * h.edges[b + 1])));
     y.push_back(std::log10(h.density[b]));
     s.push_back(1.0 / (std::log(10.0) * std::sqrt(h.counts[b])));
@@ -324,13 +339,9 @@ Results Analysis::finish() {
   auto flowing = [&](double t) { return interval_of(t) >= 0; };
 
   // Per-frame series over the flowing frames.
-  std::vector<double> gam, phi, temp, vzw, vcs, vx, vz;
-  // V_c as the mean over particle samples: each frame's sum over the mean count, so that the
-  // series' mean is sum(v) / sum(n) and blocks carry the count's fluctuations too.
-  std::uint64_t vc_total = 0, vc_frames = 0;
-  for (const auto& row : rows_)
-    if (flowing(row.time)) vc_total += row.vc_n, ++vc_frames;
-  const double vc_mean_n = vc_frames ? double(vc_total) / double(vc_frames) : 0.0;
+  std::vector<double> gam, phi, temp, vzw, vx, vz, flow_times, lag_end, wlag_end;
+  // V_c as the mean over particle samples, sum(v) / sum(n), blocked by frames.
+  std::vector<double> vc_num, vc_den;
   r.series.columns = {"time_s", "phi", "collisions", "vz_window_m_s", "temperature_m2_s2"};
   std::size_t best_begin = 0, best_len = 0, run_begin = 0, run_len = 0;
   for (std::size_t k = 0; k < rows_.size(); ++k) {
@@ -347,10 +358,11 @@ Results Analysis::finish() {
     if (run_len > best_len) best_len = run_len, best_begin = run_begin;
     if (!fl) continue;
     ++r.frames_flowing;
+    flow_times.push_back(row.time);
     phi.push_back(row.phi);
     vzw.push_back(row.vz);
     if (row.n_window >= 2) temp.push_back(row.temperature);
-    if (vc_mean_n > 0) vcs.push_back(-row.vc_sum / vc_mean_n);
+    vc_num.push_back(-row.vc_sum), vc_den.push_back(double(row.vc_n));
     r.vc_samples += row.vc_n;
     const std::uint64_t end = k + 1 < rows_.size() ? rows_[k + 1].sample_begin : vx_.size();
     vx.insert(vx.end(), vx_.begin() + long(row.sample_begin), vx_.begin() + long(end));
@@ -370,7 +382,7 @@ Results Analysis::finish() {
   r.phi = block_average(phi);
   r.temperature = block_average(temp);
   r.vz_window = block_average(vzw);
-  r.vc = block_average(vcs);
+  r.vc = block_ratio(vc_num, vc_den);
   const double ph = r.phi.mean, phe = r.phi.stderr_;
   const double G = r.gamma.mean, Ge = r.gamma.stderr_;
   r.gamma_per_d2 = G / (Dd * Dd), r.gamma_per_d2_err = Ge / (Dd * Dd);
@@ -388,8 +400,8 @@ Results Analysis::finish() {
   r.single_frame_fraction = ended ? double(duration_counts_[1]) / double(ended) : 0.0;
 
   // Velocity PDFs.
-  r.pdf_vx = pdf_of(vx);
-  r.pdf_vz = pdf_of(vz);
+  r.pdf_vx = pdf_of(std::move(vx));
+  r.pdf_vz = pdf_of(std::move(vz));
   r.pdf_vmean = pdf_of(vzw);
 
   // Spectra over the longest stretch of consecutive flowing frames.
@@ -422,15 +434,33 @@ Results Analysis::finish() {
     for (const auto& c : coll) {
       const long iv = interval_of(c.t);
       for (auto id : {c.a, c.b}) {
-        if (last[id] >= 0 && last_iv[id] == iv) r.lags.push_back(c.t - last[id]);
+        if (last[id] >= 0 && last_iv[id] == iv) {
+          r.lags.push_back(c.t - last[id]);
+          lag_end.push_back(c.t);
+        }
         last[id] = c.t, last_iv[id] = iv;
       }
-      if (prev_t >= 0 && prev_iv == iv) r.window_lags.push_back(c.t - prev_t);
+      if (prev_t >= 0 && prev_iv == iv) {
+        r.window_lags.push_back(c.t - prev_t);
+        wlag_end.push_back(c.t);
+      }
       prev_t = c.t, prev_iv = iv;
     }
   }
-  r.lag_mean = block_average(r.lags);
-  r.window_lag_mean = block_average(r.window_lags);
+  // Mean lags with errors from blocks of frames (lags ending in the same stretch of time share
+  // its flow): the ratio of the lags' sum to their count, per frame, blocked.
+  auto per_frame_mean = [&](const std::vector<double>& v, const std::vector<double>& end) {
+    std::vector<double> sum(flow_times.size(), 0.0), count(flow_times.size(), 0.0);
+    for (std::size_t k = 0; k < v.size(); ++k) {
+      auto it = std::lower_bound(flow_times.begin(), flow_times.end(), end[k]);
+      if (it == flow_times.end()) --it;
+      sum[std::size_t(it - flow_times.begin())] += v[k];
+      count[std::size_t(it - flow_times.begin())] += 1;
+    }
+    return block_ratio(sum, count);
+  };
+  r.lag_mean = per_frame_mean(r.lags, lag_end);
+  r.window_lag_mean = per_frame_mean(r.window_lags, wlag_end);
   auto lag_hist = [&](const std::vector<double>& v) {
     double hi = fdt * 10;
     for (double x : v) hi = std::max(hi, x * 1.0001);
@@ -438,8 +468,15 @@ Results Analysis::finish() {
   };
   r.lag_pdf = lag_hist(r.lags);
   r.window_lag_pdf = lag_hist(r.window_lags);
-  r.lag_slope = loglog_slope(r.lag_pdf, 10);
-  r.window_lag_slope = loglog_slope(r.window_lag_pdf, 10);
+  auto median = [](std::vector<double> v) {
+    if (v.empty()) return 0.0;
+    std::nth_element(v.begin(), v.begin() + long(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  r.lag_fit_from = median(r.lags);
+  r.window_lag_fit_from = median(r.window_lags);
+  r.lag_slope = loglog_slope(r.lag_pdf, 10, r.lag_fit_from);
+  r.window_lag_slope = loglog_slope(r.window_lag_pdf, 10, r.window_lag_fit_from);
   if (ph > 0) {
     const double T = r.lag_mean.mean, Te = r.lag_mean.stderr_;
     const double rel = T > 0 ? std::hypot(Te / T, phe / ph) : 0.0;
@@ -500,13 +537,15 @@ Results Analysis::finish() {
   }
   r.avalanche_mean = block_average(r.avalanches, 1);
 
-  // The stride against the contact durations present.
-  if (r.single_frame_fraction > 0.5 && !opt_.allow_coarse_stride) {
+  // The stride against the contact durations present: on the reference silo more than 10 %
+  // of contacts seen in a single frame goes with more than 5 % of the collisions missed
+  // (docs/replay.md, perf/replay_stride.sh).
+  if (r.single_frame_fraction > 0.1 && !opt_.allow_coarse_stride) {
     char buf[500];
     std::snprintf(buf, sizeof buf,
                   "frames %llu steps apart are too coarse for these contacts: %.0f %% of the "
-                  "window's contacts were seen in a single frame, so most collisions are "
-                  "missed or merged; record with a smaller record.stride_steps (or use a "
+                  "window's contacts were seen in a single frame (at most 10 %% keeps the "
+                  "collisions missed below about 5 %%); record with a smaller record.stride_steps (or use a "
                   "smaller --subsample), or pass --allow-coarse-stride to analyse anyway",
                   (unsigned long long)r.stride_steps, 100 * r.single_frame_fraction);
     throw ReplayError(buf);

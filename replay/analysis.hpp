@@ -33,6 +33,7 @@ struct AnalysisOptions {
   double window_d = 0;         // window side in d (0: the scene's outlet)
   std::uint64_t subsample = 1; // use every k-th consecutive frame
   bool allow_coarse_stride = false;
+  bool collisions_only = false; // benchmarks: the collision pass alone (no window averages)
 };
 
 struct Curve {
@@ -75,7 +76,8 @@ struct Results {
   std::vector<double> lags, window_lags; // s
   Estimate lag_mean, window_lag_mean;
   Histogram lag_pdf, window_lag_pdf;
-  FitResult lag_slope, window_lag_slope; // log10 pdf = p0 + p1 log10 lag
+  FitResult lag_slope, window_lag_slope; // log10 pdf = p0 + p1 log10 lag, over the tail
+  double lag_fit_from = 0, window_lag_fit_from = 0; // s: the tail starts at the median lag
   double tl_star = 0, tl_star_err = 0, tl_star_mm = 0, tl_star_mm_err = 0;
   // Profiles: rows of layer, z (d), x (d), samples, v_z, phi, temperature.
   Curve profiles;
@@ -110,6 +112,7 @@ private:
     double t;
     std::uint32_t a, b;
   };
+  void end_frame(std::uint64_t step); // the present frame becomes the previous one
   const TrajectoryHeader& h_;
   AnalysisOptions opt_;
   Results r_;
@@ -117,7 +120,6 @@ private:
   std::vector<std::uint64_t> keys_, prev_keys_;
   std::vector<std::uint32_t> prev_start_, start_; // frame index where each contact began
   std::vector<std::uint8_t> prev_inwin_, inwin_;  // its contact point was in the window then
-  std::vector<std::uint32_t> pos_of_id_;          // frame position of each id (scratch)
   std::vector<std::uint8_t> teleported_;          // by id, since the previous frame
   std::vector<std::uint32_t> teleported_list_;
   std::uint64_t prev_step_ = UINT64_MAX, seen_ = 0, index_ = 0;

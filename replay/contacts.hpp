@@ -6,23 +6,29 @@
 #include <cstdint>
 #include <vector>
 
-#include "cell_grid.hpp"
+#include "cell_grid.hpp" // pair_key
+#include "contact_test.hpp"
 #include "trajectory.hpp"
 
 namespace silo {
 
 class ContactFinder {
 public:
-  // The pairs in contact in the frame, as sorted keys pair_key(id_a, id_b) of stable ids.
-  // radius_by_id: the trajectory header's radii.
+  // The pairs in contact in the frame, as sorted keys pair_key(id_a, id_b) of stable ids
+  // (frames list their ids in ascending order). radius_by_id: the trajectory header's radii.
+  // A cell grid of side 2 R_max scanned over half shells, then a counting sort by the lower
+  // particle (memory order is id order), so no comparison sort of all the keys.
   void find(const Frame& f, const std::vector<double>& radius_by_id,
             std::vector<std::uint64_t>& keys);
   // Radii of the frame's particles (memory order of the frame), from the last find().
   const std::vector<double>& radius() const { return r_; }
+  // The frame positions (lower id, higher id) of each key of the last find().
+  const std::vector<std::uint32_t>& first() const { return lo_; }
+  const std::vector<std::uint32_t>& second() const { return hi_; }
 
 private:
-  CellGrid grid_;
   std::vector<double> r_;
+  std::vector<std::uint32_t> cell_, start_, order_, fill_, lo_, hi_, raw_lo_, raw_hi_, bucket_;
 };
 
 inline std::uint32_t key_lo(std::uint64_t k) {

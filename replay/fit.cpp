@@ -81,6 +81,7 @@ FitResult fit(const Model& f, const std::vector<double>& x, const std::vector<do
   // Conditioning of the normal matrix scaled to unit diagonal (parameter units drop out).
   VectorXd dscale = A.diagonal().cwiseSqrt();
   r.err.assign(m, NAN);
+  r.err_cov.assign(m, NAN);
   if ((dscale.array() > 0).all()) {
     const MatrixXd As = dscale.asDiagonal().inverse() * A * dscale.asDiagonal().inverse();
     Eigen::SelfAdjointEigenSolver<MatrixXd> es(As);
@@ -94,6 +95,8 @@ FitResult fit(const Model& f, const std::vector<double>& x, const std::vector<do
       else if (r.dof > 0 && chi2 / r.dof > 1.0)
         s2 = chi2 / r.dof, r.scaled = true;
       for (int k = 0; k < m; ++k) r.err[k] = std::sqrt(C(k, k) * s2);
+      r.err_cov.resize(m);
+      for (int k = 0; k < m; ++k) r.err_cov[k] = std::sqrt(C(k, k) * (sigma.empty() ? s2 : 1.0));
       for (int a = 0; a < m; ++a)
         for (int b = a + 1; b < m; ++b)
           r.max_correlation =

@@ -129,12 +129,12 @@ Curve psd_curve(const Spectrum& s) {
   return c;
 }
 
-Curve lag_curve(const Histogram& h, const FitResult& f) {
+Curve lag_curve(const Histogram& h, const FitResult& f, double from) {
   Curve c;
   c.columns = {"lag_lo_s", "lag_hi_s", "lag_s", "density_per_s", "counts", "fit"};
   for (std::size_t b = 0; b < h.counts.size(); ++b) {
     const double x = std::sqrt(h.edges[b] * h.edges[b + 1]);
-    const double fitv = f.p.size() == 2 && std::isfinite(f.p[0])
+    const double fitv = f.p.size() == 2 && std::isfinite(f.p[0]) && h.edges[b] >= from
                             ? std::pow(10.0, f.p[0] + f.p[1] * std::log10(x))
                             : NAN;
     c.rows.push_back({h.edges[b], h.edges[b + 1], x, h.density[b], h.counts[b], fitv});
@@ -248,13 +248,13 @@ std::vector<std::string> write_run(const Results& r, const std::string& trajecto
   pp.add("count", double(r.lags.size())).add("mean_s", r.lag_mean.mean);
   pp.add("stderr", r.lag_mean.stderr_).add("block_length", double(r.lag_mean.block));
   pp.add("slope", r.lag_slope.p[1]).add("slope_stderr", r.lag_slope.err[1]);
-  pp.add("slope_warning", r.lag_slope.warning);
+  pp.add("slope_warning", r.lag_slope.warning).add("slope_from_s", r.lag_fit_from);
   pp.add("tl_star_s_d2", r.tl_star).add("tl_star_s_d2_stderr", r.tl_star_err);
   pp.add("tl_star_s_mm2", r.tl_star_mm).add("tl_star_s_mm2_stderr", r.tl_star_mm_err);
   wl.add("count", double(r.window_lags.size())).add("mean_s", r.window_lag_mean.mean);
   wl.add("stderr", r.window_lag_mean.stderr_);
   wl.add("slope", r.window_lag_slope.p[1]).add("slope_stderr", r.window_lag_slope.err[1]);
-  wl.add("slope_warning", r.window_lag_slope.warning);
+  wl.add("slope_warning", r.window_lag_slope.warning).add("slope_from_s", r.window_lag_fit_from);
   lags.add("per_particle", pp).add("window", wl);
   j.add("time_lags", lags);
   Json fl;
@@ -282,8 +282,8 @@ std::vector<std::string> write_run(const Results& r, const std::string& trajecto
   write_csv(dir / "pdf_window_vz.csv", pdf_curve(r.pdf_vmean));
   write_csv(dir / "psd_vz.csv", psd_curve(r.psd_vz));
   write_csv(dir / "psd_flow.csv", psd_curve(r.psd_flow));
-  write_csv(dir / "lags.csv", lag_curve(r.lag_pdf, r.lag_slope));
-  write_csv(dir / "window_lags.csv", lag_curve(r.window_lag_pdf, r.window_lag_slope));
+  write_csv(dir / "lags.csv", lag_curve(r.lag_pdf, r.lag_slope, r.lag_fit_from));
+  write_csv(dir / "window_lags.csv", lag_curve(r.window_lag_pdf, r.window_lag_slope, r.window_lag_fit_from));
   write_csv(dir / "profiles.csv", r.profiles);
   write_csv(dir / "flow_rate.csv", r.flow_series);
   write_csv(dir / "clogs.csv", r.clog_list);
@@ -304,7 +304,7 @@ std::vector<std::string> write_run(const Results& r, const std::string& trajecto
     plots.push_back(name);
   };
   plot("pdf_velocities",
-       "set logscale y\nset yrange [1e-6:1]\nset xlabel '(v - <v>) / sd'\nset ylabel 'PDF'\n"
+       "set logscale y\nset yrange [1e-6:1]\nset key bottom center\nset xlabel '(v - <v>) / sd'\nset ylabel 'PDF'\n"
        "plot 'pdf_vx.csv' skip 1 using 1:($2>0?$2:1/0) with linespoints title 'v_x', "
        "'pdf_vz.csv' skip 1 using 1:($2>0?$2:1/0) with linespoints title 'v_z - window mean', "
        "'pdf_window_vz.csv' skip 1 using 1:($2>0?$2:1/0) with linespoints title 'window mean v_z', "

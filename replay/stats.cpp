@@ -30,10 +30,12 @@ Estimate block_average(std::span<const double> s, std::size_t block) {
   return e;
 }
 
-Estimate block_average(std::span<const double> s) {
+namespace {
+// The Flyvbjerg-Petersen choice among block lengths 1, 2, 4, ... (at least 16 blocks).
+template <class At> Estimate choose_level(std::size_t n, At at) {
   std::vector<Estimate> levels;
-  for (std::size_t b = 1; s.size() / b >= 16; b *= 2) levels.push_back(block_average(s, b));
-  if (levels.empty()) return block_average(s, 1);
+  for (std::size_t b = 1; n / b >= 16; b *= 2) levels.push_back(at(b));
+  if (levels.empty()) return at(1);
   for (std::size_t k = 0; k + 1 < levels.size(); ++k) {
     // The error of an error estimate from n blocks is about err / sqrt(2 (n - 1)).
     const double err = levels[k].stderr_, next = levels[k + 1].stderr_;
@@ -42,6 +44,37 @@ Estimate block_average(std::span<const double> s) {
   }
   return *std::max_element(levels.begin(), levels.end(),
                            [](auto& a, auto& b) { return a.stderr_ < b.stderr_; });
+}
+} // namespace
+
+Estimate block_average(std::span<const double> s) {
+  return choose_level(s.size(), [&](std::size_t b) { return block_average(s, b); });
+}
+
+Estimate block_ratio(std::span<const double> num, std::span<const double> den) {
+  double sn = 0, sd = 0;
+  for (double v : num) sn += v;
+  for (double v : den) sd += v;
+  const double R = sd > 0 ? sn / sd : 0.0;
+  auto at = [&](std::size_t block) {
+    Estimate e;
+    e.mean = R;
+    e.samples = std::size_t(sd);
+    e.block = block;
+    e.blocks = num.size() / block;
+    if (e.blocks < 2 || sd <= 0) return e;
+    double ss = 0, dsum = 0;
+    for (std::size_t b = 0; b < e.blocks; ++b) {
+      double nb = 0, db = 0;
+      for (std::size_t k = 0; k < block; ++k) nb += num[b * block + k], db += den[b * block + k];
+      ss += (nb - R * db) * (nb - R * db);
+      dsum += db;
+    }
+    const double dmean = dsum / double(e.blocks);
+    e.stderr_ = dmean > 0 ? std::sqrt(ss / (double(e.blocks) * double(e.blocks - 1))) / dmean : 0.0;
+    return e;
+  };
+  return choose_level(num.size(), at);
 }
 
 Moments moments(std::span<const double> v) {

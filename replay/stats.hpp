@@ -24,6 +24,12 @@ Estimate block_average(std::span<const double> series);
 // The mean and its error over blocks of a given length (the last partial block dropped).
 Estimate block_average(std::span<const double> series, std::size_t block);
 
+// A ratio of sums, sum(num) / sum(den) (a mean over events counted per frame: den the count,
+// num the sum of the values), with the linearised error from blocks of frames,
+// sqrt(sum_b (num_b - R den_b)^2 / (B (B - 1))) / mean_b(den_b), the block length chosen as
+// in block_average.
+Estimate block_ratio(std::span<const double> num, std::span<const double> den);
+
 // Standardised moments of a sample: mean, standard deviation, skewness, excess kurtosis.
 struct Moments {
   double n = 0, mean = 0, sd = 0, skewness = 0, kurtosis = 0;
