@@ -130,7 +130,8 @@ int main(int argc, char** argv) {
       if (!r.report.empty()) std::printf("%s\n", r.report.c_str());
       if (!r.message.empty()) std::fprintf(stderr, "silo_run: %s\n", r.message.c_str());
       if (r.exit_code == silo::exit_ok)
-        std::printf("next: silo_replay %s/traj.bin --export csv, or read %s/summary.json\n",
+        std::printf("next: silo_replay %s/traj.bin (collisions, packing, velocity statistics, "
+                    "spectra, time lags, plots), or read %s/summary.json\n",
                     scene.out_dir.c_str(), scene.out_dir.c_str());
       return r.exit_code;
     }

@@ -41,10 +41,12 @@ int main(int argc, char** argv) {
       {"Q = C (D - k)^(3/2)", beverloo, D, {120, 1.6}, {100, 1.0}, 0.02},
       {"Q = C (D - k)^n", beverloo, D, {120, 1.6, 1.5}, {100, 1.0, 1.4}, 0.005},
   };
-  std::printf("%d seeds per fit; errors from the covariance (J^T W J)^-1 with the stated sigmas\n\n",
-              seeds);
-  std::printf("| fit | parameter | truth | mean estimate | scatter (sd) | mean stated error | "
-              "scatter / error | pull sd | within 3 errors |\n|---|---|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "%d seeds per fit; errors from the covariance (J^T W J)^-1 with the stated sigmas\n\n",
+      seeds);
+  std::printf(
+      "| fit | parameter | truth | mean estimate | scatter (sd) | mean stated error | "
+      "scatter / error | pull sd | within 3 errors |\n|---|---|---|---|---|---|---|---|---|\n");
   for (const auto& c : cases) {
     const std::size_t m = c.truth.size();
     std::vector<double> sum(m), sum2(m), err(m), pull2(m), within(m);
@@ -73,7 +75,8 @@ int main(int argc, char** argv) {
       std::printf("| %s | p%zu | %g | %.5g | %.4g | %.4g | %.3f | %.3f | %.2f %% |\n", c.name, k,
                   c.truth[k], mean, sd, e, sd / e, std::sqrt(pull2[k] / ok), 100 * within[k] / ok);
     }
-    if (ok < seeds) std::printf("| %s | %d of %d fits failed | | | | | | | |\n", c.name, seeds - ok, seeds);
+    if (ok < seeds)
+      std::printf("| %s | %d of %d fits failed | | | | | | | |\n", c.name, seeds - ok, seeds);
   }
   return 0;
 }

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "analysis.hpp"
+#include "contacts.hpp"
 
 using namespace silo;
 
@@ -56,9 +57,28 @@ int main(int argc, char** argv) {
   const double decode = seconds_since(t0);
   std::printf("# %s: %zu consecutive frames, %llu particle-frames (%.1f per frame)\n", argv[1],
               frames.size(), (unsigned long long)pf, double(pf) / double(frames.size()));
-  std::printf("| pass | seconds | particle-frames/s | ns per particle-frame |\n|---|---|---|---|\n");
+  std::printf(
+      "| pass | seconds | particle-frames/s | ns per particle-frame |\n|---|---|---|---|\n");
   std::printf("| decode (whole file, streamed) | %.3f | %.3g | %.1f |\n", decode, pf / decode,
               1e9 * decode / pf);
+  {
+    // The contact matrix alone (replay/contacts.hpp), the bulk of the collision pass.
+    ContactFinder finder;
+    std::vector<std::uint64_t> keys;
+    double best = 1e300;
+    std::uint64_t contacts = 0;
+    for (int rep = 0; rep < repeats; ++rep) {
+      t0 = std::chrono::steady_clock::now();
+      contacts = 0;
+      for (const auto& f : frames) {
+        finder.find(f, in.header().radius, keys);
+        contacts += keys.size();
+      }
+      best = std::min(best, seconds_since(t0));
+    }
+    std::printf("| contact matrix alone (%.2f contacts per particle) | %.3f | %.3g | %.1f |\n",
+                double(contacts) / double(pf), best, pf / best, 1e9 * best / pf);
+  }
   for (bool only : {true, false}) {
     double best = 1e300;
     std::uint64_t collisions = 0;

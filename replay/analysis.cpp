@@ -542,12 +542,13 @@ Results Analysis::finish() {
   // (docs/replay.md, perf/replay_stride.sh).
   if (r.single_frame_fraction > 0.1 && !opt_.allow_coarse_stride) {
     char buf[500];
-    std::snprintf(buf, sizeof buf,
-                  "frames %llu steps apart are too coarse for these contacts: %.0f %% of the "
-                  "window's contacts were seen in a single frame (at most 10 %% keeps the "
-                  "collisions missed below about 5 %%); record with a smaller record.stride_steps (or use a "
-                  "smaller --subsample), or pass --allow-coarse-stride to analyse anyway",
-                  (unsigned long long)r.stride_steps, 100 * r.single_frame_fraction);
+    std::snprintf(
+        buf, sizeof buf,
+        "frames %llu steps apart are too coarse for these contacts: %.0f %% of the "
+        "window's contacts were seen in a single frame (at most 10 %% keeps the "
+        "collisions missed below about 5 %%); record with a smaller record.stride_steps (or use a "
+        "smaller --subsample), or pass --allow-coarse-stride to analyse anyway",
+        (unsigned long long)r.stride_steps, 100 * r.single_frame_fraction);
     throw ReplayError(buf);
   }
   if (r.stride_steps > 1) {

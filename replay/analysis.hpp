@@ -76,7 +76,7 @@ struct Results {
   std::vector<double> lags, window_lags; // s
   Estimate lag_mean, window_lag_mean;
   Histogram lag_pdf, window_lag_pdf;
-  FitResult lag_slope, window_lag_slope; // log10 pdf = p0 + p1 log10 lag, over the tail
+  FitResult lag_slope, window_lag_slope;            // log10 pdf = p0 + p1 log10 lag, over the tail
   double lag_fit_from = 0, window_lag_fit_from = 0; // s: the tail starts at the median lag
   double tl_star = 0, tl_star_err = 0, tl_star_mm = 0, tl_star_mm_err = 0;
   // Profiles: rows of layer, z (d), x (d), samples, v_z, phi, temperature.

@@ -8,7 +8,7 @@
 namespace silo {
 
 struct FitResult {
-  std::vector<double> p, err; // parameters and standard errors
+  std::vector<double> p, err;  // parameters and standard errors
   std::vector<double> err_cov; // the covariance's errors, never scaled by the scatter
   double chi2 = 0.0;
   int dof = 0;

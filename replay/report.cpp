@@ -283,7 +283,8 @@ std::vector<std::string> write_run(const Results& r, const std::string& trajecto
   write_csv(dir / "psd_vz.csv", psd_curve(r.psd_vz));
   write_csv(dir / "psd_flow.csv", psd_curve(r.psd_flow));
   write_csv(dir / "lags.csv", lag_curve(r.lag_pdf, r.lag_slope, r.lag_fit_from));
-  write_csv(dir / "window_lags.csv", lag_curve(r.window_lag_pdf, r.window_lag_slope, r.window_lag_fit_from));
+  write_csv(dir / "window_lags.csv",
+            lag_curve(r.window_lag_pdf, r.window_lag_slope, r.window_lag_fit_from));
   write_csv(dir / "profiles.csv", r.profiles);
   write_csv(dir / "flow_rate.csv", r.flow_series);
   write_csv(dir / "clogs.csv", r.clog_list);
@@ -304,7 +305,8 @@ std::vector<std::string> write_run(const Results& r, const std::string& trajecto
     plots.push_back(name);
   };
   plot("pdf_velocities",
-       "set logscale y\nset yrange [1e-6:1]\nset key bottom center\nset xlabel '(v - <v>) / sd'\nset ylabel 'PDF'\n"
+       "set logscale y\nset yrange [1e-6:1]\nset key bottom center\nset xlabel '(v - <v>) / "
+       "sd'\nset ylabel 'PDF'\n"
        "plot 'pdf_vx.csv' skip 1 using 1:($2>0?$2:1/0) with linespoints title 'v_x', "
        "'pdf_vz.csv' skip 1 using 1:($2>0?$2:1/0) with linespoints title 'v_z - window mean', "
        "'pdf_window_vz.csv' skip 1 using 1:($2>0?$2:1/0) with linespoints title 'window mean v_z', "
@@ -441,6 +443,44 @@ void write_sweep(const std::vector<Results>& runs, const std::vector<std::string
                       double(r.clogs),
                       r.avalanche_mean.mean});
   write_csv(dir / "sweep.csv", t);
+  // Per friction and outlet: the mean over seeds, with the error from their scatter
+  // (sd / sqrt(n), n >= 2) beside the one from the runs' own block errors
+  // (sqrt(sum err^2) / n): when the first is clearly larger, runs differ by more than their
+  // within-run fluctuations say, and the seed error is the one to quote.
+  {
+    std::map<std::pair<double, double>, std::vector<const Results*>> groups;
+    for (const auto& r : runs) groups[{r.g.mu, r.g.outlet / r.g.d}].push_back(&r);
+    Curve g;
+    g.columns = {"friction", "outlet_d", "runs"};
+    const char* names[] = {"flow_rate", "phi", "gamma_star", "vc_m_s", "tl_star"};
+    for (const char* n : names)
+      for (const char* suffix : {"", "_seed_stderr", "_block_stderr"})
+        g.columns.push_back(std::string(n) + suffix);
+    for (const auto& [key, rs] : groups) {
+      std::vector<double> row = {key.first, key.second, double(rs.size())};
+      auto add = [&](auto value, auto error) {
+        double m = 0, v = 0, e2 = 0;
+        const double n = double(rs.size());
+        for (auto* r : rs) m += value(*r) / n, e2 += error(*r) * error(*r);
+        for (auto* r : rs) v += (value(*r) - m) * (value(*r) - m);
+        row.push_back(m);
+        row.push_back(n >= 2 ? std::sqrt(v / (n - 1) / n) : NAN);
+        row.push_back(std::sqrt(e2) / n);
+      };
+      add([](const Results& r) { return r.flow_rate.mean; },
+          [](const Results& r) { return r.flow_rate.stderr_; });
+      add([](const Results& r) { return r.phi.mean; },
+          [](const Results& r) { return r.phi.stderr_; });
+      add([](const Results& r) { return r.gamma_star; },
+          [](const Results& r) { return r.gamma_star_err; });
+      add([](const Results& r) { return r.vc.mean; },
+          [](const Results& r) { return r.vc.stderr_; });
+      add([](const Results& r) { return r.tl_star; },
+          [](const Results& r) { return r.tl_star_err; });
+      g.rows.push_back(row);
+    }
+    write_csv(dir / "sweep_by_outlet.csv", g);
+  }
   {
     std::ofstream o(dir / "sweep_runs.txt");
     for (const auto& p : paths) o << p << "\n";

@@ -36,11 +36,18 @@ template <class At> Estimate choose_level(std::size_t n, At at) {
   std::vector<Estimate> levels;
   for (std::size_t b = 1; n / b >= 16; b *= 2) levels.push_back(at(b));
   if (levels.empty()) return at(1);
-  for (std::size_t k = 0; k + 1 < levels.size(); ++k) {
-    // The error of an error estimate from n blocks is about err / sqrt(2 (n - 1)).
-    const double err = levels[k].stderr_, next = levels[k + 1].stderr_;
-    const double u = err / std::sqrt(2.0 * double(levels[k].blocks - 1));
-    if (k > 0 && std::fabs(next - err) <= u) return levels[k];
+  // The plateau: the first level whose estimate the next two levels confirm, each within the
+  // larger level's own uncertainty (an error estimate from B blocks is uncertain by about
+  // err / sqrt(2 (B - 1))); two confirmations keep a chance agreement of noisy levels from
+  // ending the search early.
+  auto u = [&](std::size_t k) {
+    return levels[k].stderr_ / std::sqrt(2.0 * double(levels[k].blocks - 1));
+  };
+  for (std::size_t k = 1; k + 2 < levels.size(); ++k) {
+    const double err = levels[k].stderr_;
+    if (std::fabs(levels[k + 1].stderr_ - err) <= u(k + 1) &&
+        std::fabs(levels[k + 2].stderr_ - err) <= u(k + 2))
+      return levels[k];
   }
   return *std::max_element(levels.begin(), levels.end(),
                            [](auto& a, auto& b) { return a.stderr_ < b.stderr_; });

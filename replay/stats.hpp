@@ -15,10 +15,9 @@ struct Estimate {
   std::size_t samples = 0, block = 1, blocks = 0;
 };
 
-// The mean of the series with the Flyvbjerg-Petersen error: the block length doubles until the
-// error estimate stops growing (it agrees with the next level within that level's own
-// uncertainty), keeping at least 16 blocks; without such a plateau, the largest estimate seen
-// over the levels with at least 16 blocks.
+// The mean of the series with the Flyvbjerg-Petersen error: the block length doubles (keeping
+// at least 16 blocks) until the error estimate stops growing (the next two levels confirm it
+// within their own uncertainty); without such a plateau, the largest estimate seen.
 Estimate block_average(std::span<const double> series);
 
 // The mean and its error over blocks of a given length (the last partial block dropped).
