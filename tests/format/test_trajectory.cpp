@@ -233,6 +233,13 @@ TEST_CASE("a writer killed at random moments leaves every complete chunk readabl
       TrajectoryWriter w(p.string(), header(300), 4);
       for (std::uint64_t k = 0;; ++k) w.write(frame(r, 300, k, 1));
     }
+    // Wait for the child to have written the header (a loaded machine may not run it at once),
+    // then kill it at a random moment while it writes chunks.
+    for (int wait = 0; wait < 2000; ++wait) {
+      std::error_code ec;
+      if (fs::file_size(p, ec) >= 64 && !ec) break;
+      usleep(5000);
+    }
     usleep(useconds_t(20000 + rng() % 200000));
     kill(pid, SIGKILL);
     int status;
