@@ -592,6 +592,8 @@ void write_snapshot(TrajectoryReader& in, std::uint64_t step, const fs::path& di
                         std::hypot(fr.vx[k], fr.vz[k]), fr.w[k]});
     }
     const std::string base = "snapshot_" + region;
+    char tstr[32];
+    std::snprintf(tstr, sizeof tstr, "%.6g", fr.time);
     write_csv(dir / (base + ".csv"), c);
     char range[200];
     std::snprintf(range, sizeof range, "set xrange [%g:%g]\nset yrange [%g:%g]\n", x0 / g.d,
@@ -599,7 +601,7 @@ void write_snapshot(TrajectoryReader& in, std::uint64_t step, const fs::path& di
     const std::string head = std::string(range) +
                              "set size ratio -1\nunset grid\nset xlabel 'x [d]'\nset ylabel 'z "
                              "[d]'\nset title 'step " +
-                             std::to_string(fr.step) + ", t = " + num(fr.time) +
+                             std::to_string(fr.step) + ", t = " + std::string(tstr) +
                              " s'\nset palette rgb 33,13,10\n";
     auto one = [&](const std::string& q, int col, const std::string& label,
                    const std::string& extra) {
@@ -610,7 +612,7 @@ void write_snapshot(TrajectoryReader& in, std::uint64_t step, const fs::path& di
       names.push_back(base + "_" + q);
     };
     if (forces)
-      one("force", 4, "total contact force [N]", "set logscale cb\n");
+      one("force", 4, "|net contact force| [N]", "set logscale cb\n");
     else
       std::fprintf(stderr,
                    "silo_replay: note: the %s frame at step %llu stores no forces (silo "

@@ -29,7 +29,7 @@ void write_sweep(const std::vector<Results>& runs, const std::vector<std::string
 } // namespace silo
 
 namespace silo {
-// Pictures of the whole silo and of the outlet region coloured by total contact force, speed
+// Pictures of the whole silo and of the outlet region coloured by net contact force, speed
 // and angular velocity, from the recorded frames nearest `step`.
 void write_snapshot(TrajectoryReader& in, std::uint64_t step, const std::filesystem::path& dir,
                     bool plots);

@@ -1,0 +1,151 @@
+#!/usr/bin/env python3
+"""silo against Debian's LIGGGHTS 3.8 on the same scene, for the same number of steps, in the
+same run: particle-steps per second per core (one thread each).
+
+The scenes start from one settled packing of the reference silo (N = 5000, W = 50 d, d = 1 mm,
+mu = 0.5, e = 0.3, Y = 5e6 Pa, nu = 0.45, dt = 1e-5 s; planar: every centre at y = 0, no front
+or back walls), made once by silo_run. Each engine then runs it as an explicit scene:
+  bed        the outlet closed (a settled bed under gravity: every contact persistent)
+  discharge  a D = 10 d outlet open in the flat bottom (no re-insertion: over the run about
+             2 % of the particles leave)
+silo reads a TOML scene with the particles listed; LIGGGHTS reads a data file and a deck
+(perf/liggghts/*.in, written here; the bottom with its outlet is two STL strips). Both use the
+same skin (0.1 d) and write nothing during the run.
+
+    python3 perf/liggghts_compare.py [--build build] [--steps 4000] [--out runs/compare]
+
+Prints a Markdown table; docs/speed.md has the committed results.
+"""
+import argparse, csv, os, re, subprocess, sys, time
+
+D_M = 1e-3
+W_D, H_D, OUTLET_D, N = 50.0, 100.0, 10.0, 5000
+
+
+def sh(cmd, **kw):
+    return subprocess.run(cmd, shell=True, check=True, capture_output=True, text=True, **kw)
+
+
+def settled_packing(build, out):
+    """Positions and radii of a settled reference packing (silo_run, then the first averages
+    frame right after opening), cached in out/packing.csv."""
+    path = os.path.join(out, "packing.csv")
+    if os.path.exists(path):
+        return list(csv.DictReader(open(path)))
+    os.makedirs(out, exist_ok=True)
+    scene = os.path.join(out, "settle.toml")
+    with open(scene, "w") as f:
+        f.write(f"[silo]\nwidth_d = {W_D}\nheight_d = {H_D}\noutlet_d = {OUTLET_D}\n"
+                f"particles = {N}\n[protocol]\nwarmup_steps = 0\n[record]\n"
+                "consecutive_frames = 0\naverage_frames = 1\n[output]\nprecision = \"lossless\"\n")
+    sh(f"{build}/engine/silo_run {scene} --quiet --out {out}/settle")
+    sh(f"{build}/replay/silo_replay {out}/settle/traj.bin --export csv --recording averages "
+       f"--out {out}/settle")
+    rows = list(csv.DictReader(open(os.path.join(out, "settle", "traj.csv"))))
+    # Radii from the trajectory header via the info text is awkward; the scene is monodisperse
+    # by default (polydispersity 0): every radius is d/2.
+    with open(path, "w") as f:
+        f.write("id,x,z\n")
+        for r in rows:
+            f.write(f"{r['id']},{r['x']},{r['z']}\n")
+    return list(csv.DictReader(open(path)))
+
+
+def silo_scene(rows, kind, steps, path):
+    w, a, b = W_D * D_M, 0.5 * (W_D - OUTLET_D) * D_M, 0.5 * (W_D + OUTLET_D) * D_M
+    with open(path, "w") as f:
+        f.write("[material]\ndensity = 2500.0\nyoungs_modulus = 5.0e6\npoisson_ratio = 0.45\n"
+                "restitution = 0.3\nfriction = 0.5\n[time]\ndt = 1.0e-5\n"
+                f"steps = {steps}\n[gravity]\ng = [0.0, -9.81]\n[output]\n"
+                f"every_steps = {steps}\n[neighbour]\nskin = {0.1 * D_M}\nsort_every = 1000\n"
+                "[checks]\ninitial_overlap_max = 0.05  # the settled bed is compressed by its weight\n")
+        for r in rows:
+            f.write(f"[[particles]]\ndiameter = {D_M}\nposition = [{r['x']}, {r['z']}]\n")
+        f.write("[[walls]]\ntype = \"plane\"\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n")
+        f.write(f"[[walls]]\ntype = \"plane\"\npoint = [{w}, 0.0]\nnormal = [-1.0, 0.0]\n")
+        if kind == "bed":
+            f.write("[[walls]]\ntype = \"plane\"\npoint = [0.0, 0.0]\nnormal = [0.0, 1.0]\n")
+        else:
+            f.write(f"[[walls]]\ntype = \"segment\"\nfrom = [0.0, 0.0]\nto = [{a}, 0.0]\n")
+            f.write(f"[[walls]]\ntype = \"segment\"\nfrom = [{b}, 0.0]\nto = [{w}, 0.0]\n")
+
+
+def liggghts_case(rows, kind, steps, dir_):
+    w, a, b = W_D * D_M, 0.5 * (W_D - OUTLET_D) * D_M, 0.5 * (W_D + OUTLET_D) * D_M
+    zmax = max(float(r["z"]) for r in rows) + 2 * D_M
+    with open(os.path.join(dir_, f"{kind}.data"), "w") as f:
+        f.write(f"LIGGGHTS data file: settled reference packing ({kind})\n\n{len(rows)} atoms\n"
+                f"1 atom types\n\n{-0.01 * w} {1.01 * w} xlo xhi\n{-D_M} {D_M} ylo yhi\n"
+                f"{-30 * D_M} {zmax} zlo zhi\n\nAtoms\n\n")
+        for k, r in enumerate(rows):
+            f.write(f"{k + 1} 1 {D_M} 2500 {r['x']} 0 {r['z']}\n")
+    if kind == "discharge":
+        # The bottom: two strips z = 0, x in [0, a] and [b, W], y across the box.
+        def strip(x0, x1):
+            y0, y1 = -D_M, D_M
+            tri = [((x0, y0, 0), (x1, y0, 0), (x1, y1, 0)), ((x0, y0, 0), (x1, y1, 0), (x0, y1, 0))]
+            return "".join("facet normal 0 0 1\nouter loop\n" +
+                           "".join(f"vertex {p[0]} {p[1]} {p[2]}\n" for p in t) +
+                           "endloop\nendfacet\n" for t in tri)
+        with open(os.path.join(dir_, "bottom.stl"), "w") as f:
+            f.write("solid bottom\n" + strip(0.0, a) + strip(b, w) + "endsolid bottom\n")
+    bottom = ("fix w2 all wall/gran model hertz tangential history primitive type 1 zplane 0.0\n"
+              if kind == "bed" else
+              "fix cad all mesh/surface file bottom.stl type 1\n"
+              "fix w2 all wall/gran model hertz tangential history mesh n_meshes 1 meshes cad\n")
+    with open(os.path.join(dir_, f"{kind}.in"), "w") as f:
+        f.write(f"""# written by perf/liggghts_compare.py: the settled reference packing, {kind}
+atom_style granular
+atom_modify map array
+boundary f f f
+newton off
+communicate single vel yes
+units si
+read_data {kind}.data
+neighbor {0.1 * D_M} bin
+neigh_modify delay 0
+fix m1 all property/global youngsModulus peratomtype 5.e6
+fix m2 all property/global poissonsRatio peratomtype 0.45
+fix m3 all property/global coefficientRestitution peratomtypepair 1 0.3
+fix m4 all property/global coefficientFriction peratomtypepair 1 0.5
+pair_style gran model hertz tangential history
+pair_coeff * *
+timestep 1e-05
+fix w0 all wall/gran model hertz tangential history primitive type 1 xplane 0.0
+fix w1 all wall/gran model hertz tangential history primitive type 1 xplane {w}
+{bottom}fix grav all gravity 9.81 vector 0 0 -1
+fix integr all nve/sphere
+thermo {steps}
+run {steps}
+""")
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--build", default="build")
+    ap.add_argument("--steps", type=int, default=4000)
+    ap.add_argument("--out", default="runs/compare")
+    args = ap.parse_args()
+    rows = settled_packing(args.build, args.out)
+    deck_dir = os.path.join(os.path.dirname(os.path.abspath(__file__)), "liggghts")
+    os.makedirs(deck_dir, exist_ok=True)
+    print(f"{len(rows)} particles, {args.steps} steps, one thread each\n")
+    print("| scene | silo (particle-steps/s) | LIGGGHTS 3.8 (particle-steps/s) | ratio |")
+    print("|---|---|---|---|")
+    for kind in ("bed", "discharge"):
+        scene = os.path.join(args.out, f"{kind}.toml")
+        silo_scene(rows, kind, args.steps, scene)
+        r = sh(f"OMP_NUM_THREADS=1 {args.build}/engine/silo_run {scene} --out {args.out}/{kind}.bin")
+        silo_rate = float(re.search(r"([0-9.e+]+) particle-steps/s", r.stdout).group(1))
+        liggghts_case(rows, kind, args.steps, deck_dir)
+        r = sh(f"liggghts -in {kind}.in -log none -echo none", cwd=deck_dir)
+        m = re.search(r"Loop time of ([0-9.e+-]+) on 1 procs for (\d+) steps with (\d+) atoms", r.stdout)
+        loop, nsteps, atoms = float(m.group(1)), int(m.group(2)), int(m.group(3))
+        lig_rate = nsteps * atoms / loop
+        print(f"| {kind} | {silo_rate:.3g} | {lig_rate:.3g} | {silo_rate / lig_rate:.2f} |")
+    for f in ("bed.data", "discharge.data"):
+        os.remove(os.path.join(deck_dir, f))  # regenerated from the packing on every run
+
+
+if __name__ == "__main__":
+    main()
