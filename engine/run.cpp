@@ -24,6 +24,7 @@ World make_world(const Scene& s) {
   c.dt = s.dt;
   c.skin = s.resolved_skin();
   c.rebuild_every_step = s.rebuild_every_step;
+  c.simd = s.simd;
   c.max_overlap_ratio = s.max_overlap_ratio;
   return World(std::move(p), s.walls, c);
 }

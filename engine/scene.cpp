@@ -225,8 +225,8 @@ Scene parse_scene(const std::string& text, const std::string& name) {
   Scene s;
   s.file = name;
   p.keys(root, "",
-         {"model", "material", "contact", "time", "gravity", "output", "neighbour", "checks",
-          "particles", "walls", "silo", "protocol", "record"});
+         {"model", "material", "contact", "time", "gravity", "output", "neighbour", "kernels",
+          "checks", "particles", "walls", "silo", "protocol", "record"});
   s.model = p.string(root, "", "model", s.model);
   if (s.model != "planar")
     p.fail(root.get("model"), "model", "\"" + s.model + "\"",
@@ -292,6 +292,10 @@ Scene parse_scene(const std::string& text, const std::string& name) {
     s.skin = p.number(*nb, "neighbour", "skin", s.skin, non_negative);
     s.rebuild_every_step = p.boolean(*nb, "neighbour", "rebuild_every_step", s.rebuild_every_step);
     s.sort_every = p.count(*nb, "neighbour", "sort_every", s.sort_every, 0);
+  }
+  if (auto* kt = p.table(root, "", "kernels")) {
+    p.keys(*kt, "kernels", {"simd"});
+    s.simd = p.boolean(*kt, "kernels", "simd", s.simd);
   }
   if (auto* ck = p.table(root, "", "checks")) {
     p.keys(*ck, "checks", {"initial_overlap_max", "max_overlap"});
@@ -484,6 +488,7 @@ std::string Scene::resolved_toml() const {
   o << "[neighbour]\nskin = " << fmt(resolved_skin())
     << "\nrebuild_every_step = " << (rebuild_every_step ? "true" : "false")
     << "\nsort_every = " << sort_every << "\n";
+  o << "[kernels]\nsimd = " << (simd ? "true" : "false") << "\n";
   o << "[checks]\ninitial_overlap_max = " << fmt(initial_overlap_max)
     << "\nmax_overlap = " << fmt(max_overlap_ratio) << "\n";
   if (is_silo) {

@@ -84,6 +84,7 @@ struct Scene {
   std::uint64_t every_steps = 1;
   double skin = -1.0; // m; negative: 0.1 of the largest diameter
   bool rebuild_every_step = false;
+  bool simd = true;                  // the SIMD pair kernel (false: the scalar one; same bits)
   std::uint64_t sort_every = 1000;   // steps between reorderings along the cell grid; 0: never
   double initial_overlap_max = 0.01; // largest initial overlap, fraction of the smaller radius
   double max_overlap_ratio = 0.5;    // overlap / radius that stops a run as a numerical failure

@@ -1,5 +1,7 @@
 #include "world.hpp"
 
+#include "pair_kernel_simd.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -53,7 +55,9 @@ std::vector<std::uint8_t> World::touching() const {
 }
 
 bool World::needs_rebuild() const {
-  if (config_.rebuild_every_step || force_rebuild_ || x_built_.size() != p_.size()) return true;
+  if (config_.rebuild_every_step || force_rebuild_ || x_built_.size() != p_.size() ||
+      wall_near_.size() != walls_.size())
+    return true;
   const double half = 0.5 * config_.skin;
   const double limit = half * half;
   for (std::size_t i = 0; i < p_.size(); ++i) {
@@ -73,6 +77,17 @@ void World::rebuild_neighbours() {
   x_built_ = p_.x;
   z_built_ = p_.z;
   force_rebuild_ = false;
+  rebuild_wall_lists();
+}
+
+void World::rebuild_wall_lists() {
+  wall_near_.resize(walls_.size());
+  for (std::size_t w = 0; w < walls_.size(); ++w) {
+    std::span<double> ox;
+    for (std::size_t k = 0; k < tracked_.size(); ++k)
+      if (tracked_[k] == w) ox = wfx_[k];
+    wall_near_list(walls_[w], p_.state(), config_.skin, wall_near_[w], wsx_[w], wsz_[w], ox);
+  }
 }
 
 StepFailure World::compute_forces(bool update_shear) {
@@ -91,14 +106,16 @@ StepFailure World::compute_forces(bool update_shear) {
   std::fill(p_.fz.begin(), p_.fz.end(), 0.0);
   std::fill(p_.t.begin(), p_.t.end(), 0.0);
   // Pairs first, then the walls in scene order: the order LIGGGHTS sums them in.
-  auto stats = pair_forces(config_.pair_law, p_.state(), pairs_.view(), p_.forces(), config_.dt,
-                           update_shear);
+  auto stats = config_.simd ? pair_forces_simd(config_.pair_law, p_.state(), pairs_.view(),
+                                               p_.forces(), config_.dt, update_shear)
+                            : pair_forces(config_.pair_law, p_.state(), pairs_.view(), p_.forces(),
+                                          config_.dt, update_shear);
   for (std::size_t w = 0; w < walls_.size(); ++w) {
     std::span<double> ox;
     for (std::size_t k = 0; k < tracked_.size(); ++k)
       if (tracked_[k] == w) ox = wfx_[k];
-    merge(stats, wall_forces(config_.wall_law, walls_[w], p_.state(), wsx_[w], wsz_[w], p_.forces(),
-                             config_.dt, update_shear, ox));
+    merge(stats, wall_forces_near(config_.wall_law, walls_[w], p_.state(), wall_near_[w], wsx_[w],
+                                  wsz_[w], p_.forces(), config_.dt, update_shear, ox));
   }
   contacts_ = stats.contacts;
   max_overlap_ = stats.max_overlap_ratio;
@@ -143,6 +160,7 @@ void World::permute(std::span<const std::uint32_t> order) {
   if (x_built_.size() == order.size()) apply(x_built_), apply(z_built_);
   for (std::size_t k = 0; k < p_.size(); ++k) index_of_id_[p_.id[k]] = std::uint32_t(k);
   pairs_.remap(index_of_id_);
+  if (wall_near_.size() == walls_.size()) rebuild_wall_lists(); // memory indices changed
 }
 
 std::size_t World::add_particle(std::uint32_t id, Vec2 x, Vec2 v, double w, double radius,
@@ -170,6 +188,7 @@ void World::set_walls(std::vector<Wall> walls) {
   walls_ = std::move(walls);
   wsx_.assign(walls_.size(), std::vector<double>(p_.size(), 0.0));
   wsz_.assign(walls_.size(), std::vector<double>(p_.size(), 0.0));
+  rebuild_wall_lists(); // from the present positions: valid until the next rebuild
 }
 
 void World::track_wall_forces(std::vector<std::size_t> walls) {
@@ -215,6 +234,9 @@ void World::load(std::FILE* f) {
   index_ids();
   pairs_.remap(index_of_id_);
   for (auto& v : wfx_) v.assign(p_.size(), 0.0);
+  // Not saved: rebuilt from the positions (valid until the next rebuild, see
+  // wall_near_list); only particles out of reach, whose wall shear is already zero, are left out.
+  rebuild_wall_lists();
 }
 
 void World::clear_shear_history() {

@@ -20,6 +20,7 @@ struct WorldConfig {
   double skin = 0.0;               // m: candidate pairs are those within R_i + R_j + skin
   bool rebuild_every_step = false; // otherwise when a particle moved more than skin/2
   double max_overlap_ratio = 0.5;  // delta / R beyond this is a numerical failure
+  bool simd = true;                // the SIMD pair kernel (bitwise equal to the scalar one)
 };
 
 // What went wrong in a step, if anything. The state is left as it was computed.
@@ -81,7 +82,8 @@ public:
 
 private:
   void rebuild_neighbours();
-  void index_ids(); // index_of_id_ from p_.id
+  void rebuild_wall_lists(); // the particles within reach of each wall
+  void index_ids();          // index_of_id_ from p_.id
   bool needs_rebuild() const;
   StepFailure compute_forces(bool update_shear);
 
@@ -91,6 +93,7 @@ private:
   ContactList pairs_;
   CellGrid grid_;
   std::vector<std::vector<double>> wsx_, wsz_;
+  std::vector<std::vector<std::uint32_t>> wall_near_; // per wall: particles within reach
   std::vector<std::size_t> tracked_;
   std::vector<std::vector<double>> wfx_;
   bool force_rebuild_ = false;

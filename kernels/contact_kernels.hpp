@@ -1,7 +1,9 @@
 #pragma once
 // Force kernels over spans: pair contacts from a candidate list, then particle-wall contacts.
 // Scalar reference implementations; they are the specification the SIMD twins must match.
+#include <cstdint>
 #include <span>
+#include <vector>
 
 #include "material.hpp"
 #include "particle_view.hpp"
@@ -25,5 +27,21 @@ ContactStats wall_forces(const ContactLaw& law, const Wall& wall, const PlanarSt
                          std::span<double> sx, std::span<double> sz, const PlanarForces& f,
                          double dt, bool update_shear, std::span<double> out_fx = {},
                          std::span<double> out_fz = {});
+
+// The same over the particles listed in near only (ascending memory indices); every other
+// particle must be out of reach of the wall (wall_near_list), so the results are those of
+// wall_forces() bit for bit.
+ContactStats wall_forces_near(const ContactLaw& law, const Wall& wall, const PlanarState& p,
+                              std::span<const std::uint32_t> near, std::span<double> sx,
+                              std::span<double> sz, const PlanarForces& f, double dt,
+                              bool update_shear, std::span<double> out_fx = {},
+                              std::span<double> out_fz = {});
+
+// The particles within their radius plus reach of the wall (reach: the skin, since no
+// particle moves more than half of it between rebuilds); the others get zero shear and
+// out_fx (not touching, the full kernel would zero them too).
+void wall_near_list(const Wall& wall, const PlanarState& p, double reach,
+                    std::vector<std::uint32_t>& near, std::span<double> sx, std::span<double> sz,
+                    std::span<double> out_fx = {});
 
 } // namespace silo

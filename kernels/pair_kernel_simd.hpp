@@ -1,0 +1,53 @@
+#pragma once
+// The pair force kernel over SIMD batches of candidate pairs. The contact law runs on whole
+// batches (kernels/simd.hpp); the forces are then added to the particles one pair after the
+// other in list order, exactly as the scalar kernel adds them, so the results are bitwise
+// those of pair_forces() (test: tests/kernels/test_simd.cpp). Dispatched at run time to the
+// best of AVX-512, AVX2 and SSE2 that the machine has; each is compiled in its own file with
+// its own target flags (kernels/simd_*.cpp).
+#include <cstdint>
+#include <string>
+
+#include <xsimd/xsimd.hpp>
+
+#include "contact_kernels.hpp"
+
+namespace silo {
+
+// Raw pointers only: the per-instruction-set files must not instantiate any inline function
+// that other files instantiate too (std::span's, say), or the linker could keep an AVX-512
+// copy for code that runs where AVX-512 is absent.
+struct PairBatchArgs {
+  const double *x, *z, *vx, *vz, *w, *radius, *mass;
+  const std::uint32_t *i, *j;
+  double *sx, *sz;
+  double *fx, *fz, *t;
+  std::size_t pairs; // a multiple of the batch width
+  double dt;
+  bool update_shear;
+};
+
+struct PairKernel {
+  template <class Arch>
+  ContactStats operator()(Arch, const ContactLaw& law, const PairBatchArgs& a) const;
+};
+
+extern template ContactStats PairKernel::operator()<xsimd::avx512f>(xsimd::avx512f,
+                                                                    const ContactLaw&,
+                                                                    const PairBatchArgs&) const;
+extern template ContactStats PairKernel::operator()<xsimd::avx2>(xsimd::avx2, const ContactLaw&,
+                                                                 const PairBatchArgs&) const;
+extern template ContactStats PairKernel::operator()<xsimd::sse2>(xsimd::sse2, const ContactLaw&,
+                                                                 const PairBatchArgs&) const;
+
+// The batch width of each instruction set, in doubles.
+std::size_t simd_width();
+
+// pair_forces() on the best instruction set available.
+ContactStats pair_forces_simd(const ContactLaw& law, const PlanarState& p, PairListView list,
+                              const PlanarForces& f, double dt, bool update_shear);
+
+// The instruction set pair_forces_simd() uses on this machine: "avx512f", "avx2" or "sse2".
+std::string simd_arch();
+
+} // namespace silo

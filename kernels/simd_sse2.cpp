@@ -1,0 +1,7 @@
+// PairKernel for sse2, compiled with that instruction set's flags (kernels/CMakeLists.txt).
+#include "pair_kernel_simd_impl.hpp"
+
+namespace silo {
+template ContactStats PairKernel::operator()<xsimd::sse2>(xsimd::sse2, const ContactLaw&,
+                                                          const PairBatchArgs&) const;
+} // namespace silo

@@ -1,0 +1,152 @@
+// Engine speed, on one thread unless OMP_NUM_THREADS says otherwise:
+//  1. kernel micro-benchmarks: ns per candidate pair and per contact of the pair kernel,
+//     scalar (the specification) against SIMD (the instruction set dispatched here);
+//  2. the cost per particle-step of a settled bed from 10^3 to 10^6 particles (a lattice-plus-
+//     jitter packing in a box of aspect 2 under gravity, scalar and SIMD).
+//
+//   engine_bench [--max N] [--steps-budget PARTICLE_STEPS]
+//
+// perf/engine_bench.sh runs it with the silo scenes; results in docs/speed.md.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "contact_kernels.hpp"
+#include "pair_kernel_simd.hpp"
+#include "world.hpp"
+
+using namespace silo;
+
+namespace {
+
+double now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+// A hexagonal lattice compressed to a spacing of 0.9995 d with jitter of 2e-4 d (so every
+// neighbour starts in contact, as in a settled bed: three contacts per particle), filling a box
+// of aspect about 2 that holds n particles, with three plane walls.
+World bed(std::size_t n, bool simd, std::uint64_t seed) {
+  const double d = 1e-3, a = 0.9995 * d, hz = a * std::sqrt(3.0) / 2;
+  const std::size_t per_row = std::max<std::size_t>(4, std::size_t(std::sqrt(double(n) / 2.3)));
+  const double width = (double(per_row) + 0.5) * a + 1e-4 * d;
+  std::mt19937_64 g(seed);
+  std::uniform_real_distribution<double> u(-2e-4 * d, 2e-4 * d);
+  Particles p;
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t row = k / per_row, col = k % per_row;
+    const double x = 0.5 * d + double(col) * a + (row % 2 ? 0.5 * a : 0.0) + u(g);
+    const double z = 0.5 * d + 1e-4 * d + double(row) * hz + u(g);
+    p.add(std::uint32_t(k), x, z, 0, 0, 0, 0.5 * d, sphere_mass(0.5 * d, 2500.0));
+  }
+  std::vector<Wall> walls = {{Wall::Kind::plane, {0, 0}, {1, 0}, {}, {}},
+                             {Wall::Kind::plane, {width, 0}, {-1, 0}, {}, {}},
+                             {Wall::Kind::plane, {0, 0}, {0, 1}, {}, {}}};
+  WorldConfig c;
+  c.pair_law = mix(Material{}, Material{});
+  c.wall_law = c.pair_law;
+  c.gravity = {0, -9.81};
+  c.dt = 1e-5;
+  c.skin = 0.1 * d;
+  c.simd = simd;
+  return World(std::move(p), walls, c);
+}
+
+struct Pairs {
+  std::vector<double> x, z, vx, vz, w, r, m, fx, fz, t, sx, sz;
+  std::vector<std::uint32_t> i, j;
+};
+
+// Random pairs around touching (as the SIMD test): about two thirds in contact.
+Pairs random_pairs(std::size_t pairs) {
+  std::mt19937_64 g(1);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  Pairs c;
+  for (std::size_t p = 0; p < pairs; ++p) {
+    for (int s = 0; s < 2; ++s) {
+      c.r.push_back(0.5e-3), c.m.push_back(sphere_mass(0.5e-3, 2500.0));
+      c.vx.push_back(u(g) - 0.5), c.vz.push_back(u(g) - 0.5), c.w.push_back(100 * (u(g) - 0.5));
+      c.fx.push_back(0), c.fz.push_back(0), c.t.push_back(0);
+    }
+    const double ang = 6.283185307179586 * u(g), dist = 1e-3 * (0.95 + 0.1 * u(g));
+    c.x.push_back(0.01 * double(p)), c.z.push_back(0);
+    c.x.push_back(0.01 * double(p) + dist * std::cos(ang)), c.z.push_back(dist * std::sin(ang));
+    c.i.push_back(std::uint32_t(2 * p)), c.j.push_back(std::uint32_t(2 * p + 1));
+    c.sx.push_back(1e-7 * u(g)), c.sz.push_back(1e-7 * u(g));
+  }
+  // Shuffle the pair order so that the gathers are not sequential (as in a real list, roughly).
+  for (std::size_t k = pairs; k > 1; --k) {
+    const std::size_t o = g() % k;
+    std::swap(c.i[k - 1], c.i[o]), std::swap(c.j[k - 1], c.j[o]);
+  }
+  return c;
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+  std::size_t max_n = 1000000;
+  double budget = 3e7;
+  for (int k = 1; k + 1 < argc; k += 2) {
+    if (!std::strcmp(argv[k], "--max")) max_n = std::stoul(argv[k + 1]);
+    if (!std::strcmp(argv[k], "--steps-budget")) budget = std::stod(argv[k + 1]);
+  }
+  std::printf("SIMD instruction set dispatched here: %s (%zu doubles per batch)\n\n",
+              simd_arch().c_str(), simd_width());
+  // 1. Kernel micro-benchmarks.
+  {
+    const std::size_t n = 20000; // particles and pairs in L2, as in a cell-sorted list
+    Pairs c = random_pairs(n);
+    const ContactLaw law = mix(Material{}, Material{});
+    std::printf(
+        "| pair kernel | ns per candidate pair | ns per contact | contacts |\n|---|---|---|---|\n");
+    for (bool simd : {false, true}) {
+      double best = 1e300;
+      ContactStats st;
+      for (int rep = 0; rep < 50; ++rep) {
+        Pairs w = c;
+        const PlanarState s{w.x, w.z, w.vx, w.vz, w.w, w.r, w.m};
+        const PlanarForces f{w.fx, w.fz, w.t};
+        const PairListView l{w.i, w.j, w.sx, w.sz};
+        const double t0 = now();
+        st = simd ? pair_forces_simd(law, s, l, f, 1e-5, true)
+                  : pair_forces(law, s, l, f, 1e-5, true);
+        best = std::min(best, now() - t0);
+      }
+      std::printf("| %s | %.2f | %.2f | %llu of %zu |\n", simd ? simd_arch().c_str() : "scalar",
+                  1e9 * best / double(n), 1e9 * best / double(st.contacts),
+                  (unsigned long long)st.contacts, n);
+    }
+  }
+  // 2. Cost per particle-step of a bed against its size.
+  std::printf("\n| particles | kernel | steps | contacts per particle | particle-steps/s | ns per "
+              "particle-step |\n|---|---|---|---|---|---|\n");
+  for (std::size_t n = 1000; n <= max_n; n *= 10) {
+    for (bool simd : {false, true}) {
+      World w = bed(n, simd, 3);
+      if (w.setup_forces().failed) return 1;
+      // Let the lattice take its load first (contacts form under gravity), then time.
+      const std::uint64_t warm = 200;
+      for (std::uint64_t k = 0; k < warm; ++k) w.step();
+      const std::uint64_t steps = std::max<std::uint64_t>(20, std::uint64_t(budget / double(n)));
+      const double t0 = now();
+      for (std::uint64_t k = 0; k < steps; ++k) {
+        if (k % 1000 == 999) w.sort_by_cells();
+        if (w.step().failed) {
+          std::printf("numerical failure at n = %zu\n", n);
+          return 1;
+        }
+      }
+      const double s = now() - t0;
+      std::printf("| %zu | %s | %llu | %.2f | %.3g | %.1f |\n", n,
+                  simd ? simd_arch().c_str() : "scalar", (unsigned long long)steps,
+                  double(w.contacts()) / double(n), double(n) * double(steps) / s,
+                  1e9 * s / (double(n) * double(steps)));
+    }
+  }
+  return 0;
+}

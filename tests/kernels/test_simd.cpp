@@ -1,0 +1,152 @@
+// The SIMD pair kernel against the scalar one, which stays the specification: on random
+// contacts (overlapping and apart, sticking and sliding, with and without shear update,
+// every contact-law option), for every instruction set this machine has, forces, torques,
+// shear and statistics must agree bit for bit.
+#include <catch2/catch.hpp>
+
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include "contact_kernels.hpp"
+#include "material.hpp"
+#include "pair_kernel_simd.hpp"
+
+using namespace silo;
+
+namespace {
+
+struct Case {
+  std::vector<double> x, z, vx, vz, w, r, m, fx, fz, t, sx, sz;
+  std::vector<std::uint32_t> i, j;
+};
+
+// Pairs (2k, 2k+1) at random distances around touching, plus random far pairs; random
+// velocities, spins and shear (some springs beyond the Coulomb limit, some zero).
+Case make_case(std::size_t pairs, std::uint64_t seed) {
+  std::mt19937_64 g(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  Case c;
+  const std::size_t n = 2 * pairs;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double r = 0.5e-3 * (0.9 + 0.2 * u(g));
+    c.r.push_back(r);
+    c.m.push_back(sphere_mass(r, 2500.0));
+    c.vx.push_back(2 * u(g) - 1), c.vz.push_back(2 * u(g) - 1), c.w.push_back(1000 * (u(g) - 0.5));
+    c.fx.push_back(1e-4 * (u(g) - 0.5)), c.fz.push_back(1e-4 * (u(g) - 0.5));
+    c.t.push_back(1e-8 * (u(g) - 0.5));
+  }
+  for (std::size_t p = 0; p < pairs; ++p) {
+    const std::size_t a = 2 * p, b = a + 1;
+    const double x0 = 0.01 * double(p), z0 = 0.0;
+    const double angle = 6.283185307179586 * u(g), dist = (c.r[a] + c.r[b]) * (0.9 + 0.15 * u(g));
+    c.x.push_back(x0), c.z.push_back(z0);
+    c.x.push_back(x0 + dist * std::cos(angle)), c.z.push_back(z0 + dist * std::sin(angle));
+    c.i.push_back(std::uint32_t(a)), c.j.push_back(std::uint32_t(b));
+    const double s = u(g) < 0.2 ? 0.0 : 2e-5 * u(g) * u(g);
+    c.sx.push_back(s * std::cos(3 * angle)), c.sz.push_back(s * std::sin(3 * angle));
+  }
+  for (std::size_t p = 0; p < pairs / 4; ++p) { // far pairs: never in contact
+    c.i.push_back(std::uint32_t(g() % n)), c.j.push_back(std::uint32_t(g() % n));
+    if (c.i.back() == c.j.back() || (c.i.back() ^ 1u) == c.j.back()) c.j.back() = c.i.back() ^ 2u;
+    if (c.j.back() >= n) c.j.back() = 0;
+    c.sx.push_back(1e-6), c.sz.push_back(-1e-6);
+  }
+  return c;
+}
+
+bool same(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+}
+
+template <class Arch> ContactStats run_arch(const ContactLaw& law, Case& c, double dt, bool upd) {
+  const PlanarState s{c.x, c.z, c.vx, c.vz, c.w, c.r, c.m};
+  const PlanarForces f{c.fx, c.fz, c.t};
+  const PairListView list{c.i, c.j, c.sx, c.sz};
+  const std::size_t width = Arch::alignment() / sizeof(double);
+  const std::size_t full = list.i.size() - list.i.size() % width;
+  const PairBatchArgs args{c.x.data(),  c.z.data(),  c.vx.data(), c.vz.data(), c.w.data(),
+                           c.r.data(),  c.m.data(),  c.i.data(),  c.j.data(),  c.sx.data(),
+                           c.sz.data(), c.fx.data(), c.fz.data(), c.t.data(),  full,
+                           dt,          upd};
+  ContactStats st = PairKernel{}(Arch{}, law, args);
+  const PairListView rest{list.i.subspan(full), list.j.subspan(full), list.sx.subspan(full),
+                          list.sz.subspan(full)};
+  merge(st, pair_forces(law, s, rest, f, dt, upd));
+  return st;
+}
+
+} // namespace
+
+TEST_CASE("SIMD pair kernel equals the scalar kernel bit for bit", "[kernels][simd]") {
+  const auto avail = xsimd::available_architectures();
+  INFO("dispatched: " << simd_arch());
+  int checked = 0;
+  for (std::size_t pairs : {203u, 64u}) // a tail of 3 (and 1) pairs after the batches, and none
+    for (int variant = 0; variant < 32; ++variant) {
+      Material mat;
+      if (variant & 16) mat.restitution = 1.0; // beta = 0: zero damping coefficients
+      ContactLaw law = mix(mat, mat);
+      law.limit_force = variant & 1;
+      law.tangential_damping = !(variant & 2);
+      law.keep_shear_until_rebuild = variant & 4;
+      const bool update = !(variant & 8);
+      const double dt = 1e-5;
+      const Case base = make_case(pairs, 100 + std::uint64_t(variant));
+      Case ref = base;
+      const ContactStats rs =
+          pair_forces(law, PlanarState{ref.x, ref.z, ref.vx, ref.vz, ref.w, ref.r, ref.m},
+                      PairListView{ref.i, ref.j, ref.sx, ref.sz},
+                      PlanarForces{ref.fx, ref.fz, ref.t}, dt, update);
+      REQUIRE(rs.contacts > pairs / 3); // both sides of touching are represented
+      auto check = [&](const char* name, auto run) {
+        Case c = base;
+        const ContactStats st = run(c);
+        INFO(name << ", variant " << variant << ", " << pairs << " pairs");
+        CHECK(same(c.fx, ref.fx));
+        CHECK(same(c.fz, ref.fz));
+        CHECK(same(c.t, ref.t));
+        for (std::size_t k = 0; k < c.sx.size(); ++k)
+          if (std::memcmp(&c.sx[k], &ref.sx[k], 8) != 0 && std::getenv("SILO_DEBUG"))
+            std::printf("%s pair %zu: sx %.17g vs %.17g, sz %.17g vs %.17g\n", name, k, c.sx[k],
+                        ref.sx[k], c.sz[k], ref.sz[k]);
+        CHECK(same(c.sx, ref.sx));
+        CHECK(same(c.sz, ref.sz));
+        CHECK(st.contacts == rs.contacts);
+        CHECK(std::memcmp(&st.max_overlap_ratio, &rs.max_overlap_ratio, sizeof(double)) == 0);
+        ++checked;
+      };
+      check("sse2", [&](Case& c) { return run_arch<xsimd::sse2>(law, c, dt, update); });
+      if (avail.avx2)
+        check("avx2", [&](Case& c) { return run_arch<xsimd::avx2>(law, c, dt, update); });
+      if (avail.avx512f)
+        check("avx512f", [&](Case& c) { return run_arch<xsimd::avx512f>(law, c, dt, update); });
+      check("dispatched", [&](Case& c) {
+        return pair_forces_simd(law, PlanarState{c.x, c.z, c.vx, c.vz, c.w, c.r, c.m},
+                                PairListView{c.i, c.j, c.sx, c.sz}, PlanarForces{c.fx, c.fz, c.t},
+                                dt, update);
+      });
+    }
+  CHECK(checked >= 128);
+}
+
+TEST_CASE("the random contacts both stick and slide", "[kernels][simd]") {
+  // The bitwise test above is only as good as its coverage of the Coulomb branch.
+  const ContactLaw law = mix(Material{}, Material{});
+  Case c = make_case(2000, 7);
+  int slide = 0, stick = 0;
+  for (std::size_t k = 0; k < 2000; ++k) {
+    const std::uint32_t a = c.i[k], b = c.j[k];
+    const double dx = c.x[a] - c.x[b], dz = c.z[a] - c.z[b], rs = c.r[a] + c.r[b];
+    if (dx * dx + dz * dz >= rs * rs) continue;
+    const double delta = rs - std::sqrt(dx * dx + dz * dz);
+    const double rstar = c.r[a] * c.r[b] / rs, an = std::sqrt(rstar * delta);
+    const double kt = 8 * law.g_star * an, fn_el = 4. / 3. * law.y_star * an * delta;
+    const double shear = std::hypot(c.sx[k], c.sz[k]);
+    (kt * shear > law.mu * fn_el ? slide : stick)++;
+  }
+  CHECK(slide > 100);
+  CHECK(stick > 100);
+}
