@@ -37,6 +37,12 @@ silo_require(tomlplusplus libtomlplusplus-dev)
 silo_require(CLI11 libcli11-dev)
 silo_require(Eigen3 libeigen3-dev)
 silo_require(xsimd libxsimd-dev)
+# OpenMP: with GCC from libgomp; a clang build (the fuzz target) needs Debian's libomp-14-dev.
+# Without it the engine runs on one thread, with the same results.
+find_package(OpenMP QUIET)
+if(NOT OpenMP_CXX_FOUND)
+  message(WARNING "OpenMP not found (clang: install libomp-14-dev): the engine will use one thread")
+endif()
 find_package(PkgConfig QUIET)
 if(PkgConfig_FOUND)
   pkg_check_modules(FFTW3 QUIET IMPORTED_TARGET fftw3)

@@ -74,6 +74,7 @@ void World::rebuild_neighbours() {
   std::sort(keys_.begin(), keys_.end());
   pairs_.rebuild(keys_, index_of_id_);
   forget_separated(p_.state(), pairs_.view());
+  pair_incidence(pairs_.first(), pairs_.second(), p_.size(), incidence_start_, incidence_);
   x_built_ = p_.x;
   z_built_ = p_.z;
   force_rebuild_ = false;
@@ -102,20 +103,48 @@ StepFailure World::compute_forces(bool update_shear) {
     }
   }
   if (needs_rebuild()) rebuild_neighbours();
-  std::fill(p_.fx.begin(), p_.fx.end(), 0.0);
-  std::fill(p_.fz.begin(), p_.fz.end(), 0.0);
-  std::fill(p_.t.begin(), p_.t.end(), 0.0);
-  // Pairs first, then the walls in scene order: the order LIGGGHTS sums them in.
-  auto stats = config_.simd ? pair_forces_simd(config_.pair_law, p_.state(), pairs_.view(),
-                                               p_.forces(), config_.dt, update_shear)
-                            : pair_forces(config_.pair_law, p_.state(), pairs_.view(), p_.forces(),
-                                          config_.dt, update_shear);
+  // Pairs first, then the walls in scene order: the order LIGGGHTS sums them in. The pairs in
+  // two passes that threads share without changing a bit: the contact law on fixed chunks of
+  // the list (their statistics merged in chunk order), then every particle sums its pairs'
+  // results in list order (the incidence lists), as the one-pass kernel would.
+  const std::size_t np = pairs_.size(), n = p_.size();
+  res_fx_.resize(np), res_fz_.resize(np), res_ti_.resize(np), res_tj_.resize(np);
+  res_ratio_.resize(np), res_touching_.resize(np);
+  const PairResults res{res_fx_, res_fz_, res_ti_, res_tj_, res_ratio_, res_touching_};
+  const auto state = p_.state();
+  const auto forces = p_.forces();
+  const auto list = pairs_.view();
+  const std::size_t nchunks = (np + chunk - 1) / chunk;
+  chunk_stats_.assign(std::max<std::size_t>(nchunks, 1), ContactStats{});
+#pragma omp parallel for schedule(static) if (nchunks > 1)
+  for (std::size_t c = 0; c < nchunks; ++c) {
+    const std::size_t b = c * chunk, e = std::min(np, b + chunk);
+    chunk_stats_[c] =
+        config_.simd
+            ? pair_results_simd(config_.pair_law, state, list, res, b, e, config_.dt, update_shear)
+            : pair_results(config_.pair_law, state, list, res, b, e, config_.dt, update_shear);
+  }
+  ContactStats stats;
+  for (std::size_t c = 0; c < nchunks; ++c) merge(stats, chunk_stats_[c]);
+  const std::size_t pchunks = (n + chunk - 1) / chunk;
+#pragma omp parallel for schedule(static) if (pchunks > 1)
+  for (std::size_t c = 0; c < pchunks; ++c)
+    accumulate_pairs(incidence_start_, incidence_, res, forces, c * chunk,
+                     std::min(n, (c + 1) * chunk));
   for (std::size_t w = 0; w < walls_.size(); ++w) {
     std::span<double> ox;
     for (std::size_t k = 0; k < tracked_.size(); ++k)
       if (tracked_[k] == w) ox = wfx_[k];
-    merge(stats, wall_forces_near(config_.wall_law, walls_[w], p_.state(), wall_near_[w], wsx_[w],
-                                  wsz_[w], p_.forces(), config_.dt, update_shear, ox));
+    const std::span<const std::uint32_t> near = wall_near_[w];
+    const std::size_t wchunks = (near.size() + chunk - 1) / chunk;
+    chunk_stats_.assign(std::max<std::size_t>(wchunks, 1), ContactStats{});
+#pragma omp parallel for schedule(static) if (wchunks > 1)
+    for (std::size_t c = 0; c < wchunks; ++c) {
+      const std::size_t b = c * chunk, e = std::min(near.size(), b + chunk);
+      chunk_stats_[c] = wall_forces_near(config_.wall_law, walls_[w], state, near.subspan(b, e - b),
+                                         wsx_[w], wsz_[w], forces, config_.dt, update_shear, ox);
+    }
+    for (std::size_t c = 0; c < wchunks; ++c) merge(stats, chunk_stats_[c]);
   }
   contacts_ = stats.contacts;
   max_overlap_ = stats.max_overlap_ratio;
@@ -135,15 +164,37 @@ StepFailure World::setup_forces() {
   return compute_forces(false);
 }
 
+namespace {
+// The particles [b, e) of a state: what a thread integrates.
+PlanarState slice(const PlanarState& s, std::size_t b, std::size_t e) {
+  const std::size_t n = e - b;
+  return {s.x.subspan(b, n),      s.z.subspan(b, n),      s.vx.subspan(b, n), s.vz.subspan(b, n),
+          s.w.subspan(b, n),      s.radius.subspan(b, n), s.mass.subspan(b, n)};
+}
+PlanarForces slice(const PlanarForces& f, std::size_t b, std::size_t e) {
+  const std::size_t n = e - b;
+  return {f.fx.subspan(b, n), f.fz.subspan(b, n), f.t.subspan(b, n)};
+}
+} // namespace
+
+void World::integrate(bool kick_only) {
+  const auto s = p_.state();
+  const auto f = p_.forces();
+  const std::size_t n = p_.size(), chunks = (n + chunk - 1) / chunk;
+#pragma omp parallel for schedule(static) if (chunks > 1)
+  for (std::size_t c = 0; c < chunks; ++c) {
+    const std::size_t b = c * chunk, e = std::min(n, b + chunk);
+    kick(slice(s, b, e), slice(f, b, e), config_.gravity, config_.dt);
+    if (!kick_only) drift(slice(s, b, e), config_.dt);
+  }
+}
+
 StepFailure World::step() {
-  auto s = p_.state();
-  auto f = p_.forces();
-  kick(s, f, config_.gravity, config_.dt);
-  drift(s, config_.dt);
+  integrate(false); // kick, drift
   ++step_;
   auto failure = compute_forces(true);
   if (failure.failed) return failure;
-  kick(s, f, config_.gravity, config_.dt);
+  integrate(true); // kick
   return {};
 }
 
@@ -160,6 +211,7 @@ void World::permute(std::span<const std::uint32_t> order) {
   if (x_built_.size() == order.size()) apply(x_built_), apply(z_built_);
   for (std::size_t k = 0; k < p_.size(); ++k) index_of_id_[p_.id[k]] = std::uint32_t(k);
   pairs_.remap(index_of_id_);
+  pair_incidence(pairs_.first(), pairs_.second(), p_.size(), incidence_start_, incidence_);
   if (wall_near_.size() == walls_.size()) rebuild_wall_lists(); // memory indices changed
 }
 
@@ -233,6 +285,7 @@ void World::load(std::FILE* f) {
   for (double r : p_.radius) max_radius_ = std::max(max_radius_, r);
   index_ids();
   pairs_.remap(index_of_id_);
+  pair_incidence(pairs_.first(), pairs_.second(), p_.size(), incidence_start_, incidence_);
   for (auto& v : wfx_) v.assign(p_.size(), 0.0);
   // Not saved: rebuilt from the positions (valid until the next rebuild, see
   // wall_near_list); only particles out of reach, whose wall shear is already zero, are left out.

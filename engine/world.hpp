@@ -83,6 +83,7 @@ public:
 private:
   void rebuild_neighbours();
   void rebuild_wall_lists(); // the particles within reach of each wall
+  void integrate(bool kick_only); // kick (and drift) every particle, in parallel chunks
   void index_ids();          // index_of_id_ from p_.id
   bool needs_rebuild() const;
   StepFailure compute_forces(bool update_shear);
@@ -94,6 +95,12 @@ private:
   CellGrid grid_;
   std::vector<std::vector<double>> wsx_, wsz_;
   std::vector<std::vector<std::uint32_t>> wall_near_; // per wall: particles within reach
+  // The two-pass pair forces: per-pair results, each particle's pairs, per-chunk statistics.
+  static constexpr std::size_t chunk = 1024; // fixed: results do not depend on the threads
+  std::vector<double> res_fx_, res_fz_, res_ti_, res_tj_, res_ratio_;
+  std::vector<std::uint8_t> res_touching_;
+  std::vector<std::uint32_t> incidence_start_, incidence_;
+  std::vector<ContactStats> chunk_stats_;
   std::vector<std::size_t> tracked_;
   std::vector<std::vector<double>> wfx_;
   bool force_rebuild_ = false;

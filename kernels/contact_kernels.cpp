@@ -52,6 +52,75 @@ ContactStats pair_forces(const ContactLaw& law, const PlanarState& p, PairListVi
   return stats;
 }
 
+ContactStats pair_results(const ContactLaw& law, const PlanarState& p, PairListView list,
+                          const PairResults& out, std::size_t begin, std::size_t end, double dt,
+                          bool update_shear) {
+  ContactStats stats;
+  for (std::size_t k = begin; k < end; ++k) {
+    const std::uint32_t i = list.i[k], j = list.j[k];
+    const Vec2 d{p.x[i] - p.x[j], p.z[i] - p.z[j]};
+    const double ri = p.radius[i], rj = p.radius[j];
+    const double radsum = ri + rj;
+    if (!in_contact(d.x, d.z, radsum)) {
+      if (!law.keep_shear_until_rebuild) list.sx[k] = 0.0, list.sz[k] = 0.0;
+      out.touching[k] = 0;
+      continue;
+    }
+    const double r = std::sqrt(dot(d, d));
+    const double rinv = 1.0 / r;
+    const double delta = radsum - r;
+    const double r_star = ri * rj / (ri + rj);
+    const double mi = p.mass[i], mj = p.mass[j];
+    const double m_star = mi * mj / (mi + mj);
+    const double ci = ri - 0.5 * delta, cj = rj - 0.5 * delta;
+    const Vec2 v_rel{p.vx[i] - p.vx[j], p.vz[i] - p.vz[j]};
+    const double w_lever = ci * p.w[i] + cj * p.w[j];
+    Vec2 shear{list.sx[k], list.sz[k]};
+    const auto c = hertz_mindlin<Vec2, double>(law, r_star, m_star, d, rinv, delta, v_rel, w_lever,
+                                               shear, update_shear, dt);
+    list.sx[k] = shear.x, list.sz[k] = shear.z;
+    out.fx[k] = c.force.x, out.fz[k] = c.force.z;
+    out.ti[k] = -ci * c.n_cross_ft, out.tj[k] = -cj * c.n_cross_ft;
+    out.ratio[k] = delta / std::fmin(ri, rj);
+    out.touching[k] = 1;
+    ++stats.contacts;
+    if (!(out.ratio[k] <= stats.max_overlap_ratio)) stats.max_overlap_ratio = out.ratio[k];
+  }
+  return stats;
+}
+
+void pair_incidence(std::span<const std::uint32_t> i, std::span<const std::uint32_t> j,
+                    std::size_t particles, std::vector<std::uint32_t>& start,
+                    std::vector<std::uint32_t>& entry) {
+  start.assign(particles + 1, 0);
+  for (std::size_t k = 0; k < i.size(); ++k) ++start[i[k] + 1], ++start[j[k] + 1];
+  for (std::size_t q = 0; q < particles; ++q) start[q + 1] += start[q];
+  entry.resize(2 * i.size());
+  std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+  for (std::size_t k = 0; k < i.size(); ++k) { // ascending k: each particle's entries sorted
+    entry[fill[i[k]]++] = std::uint32_t(2 * k);
+    entry[fill[j[k]]++] = std::uint32_t(2 * k + 1);
+  }
+}
+
+void accumulate_pairs(std::span<const std::uint32_t> start, std::span<const std::uint32_t> entry,
+                      const PairResults& r, const PlanarForces& f, std::size_t begin,
+                      std::size_t end) {
+  for (std::size_t q = begin; q < end; ++q) {
+    double fx = 0.0, fz = 0.0, t = 0.0;
+    for (std::uint32_t e = start[q]; e < start[q + 1]; ++e) {
+      const std::uint32_t k = entry[e] >> 1;
+      if (!r.touching[k]) continue;
+      if ((entry[e] & 1u) == 0) {
+        fx += r.fx[k], fz += r.fz[k], t += r.ti[k];
+      } else {
+        fx += -r.fx[k], fz += -r.fz[k], t += r.tj[k];
+      }
+    }
+    f.fx[q] = fx, f.fz[q] = fz, f.t[q] = t;
+  }
+}
+
 void forget_separated(const PlanarState& p, PairListView list) {
   for (std::size_t k = 0; k < list.i.size(); ++k) {
     const std::uint32_t i = list.i[k], j = list.j[k];

@@ -18,22 +18,21 @@ std::size_t simd_width() {
   return w();
 }
 
-ContactStats pair_forces_simd(const ContactLaw& law, const PlanarState& p, PairListView list,
-                              const PlanarForces& f, double dt, bool update_shear) {
+ContactStats pair_results_simd(const ContactLaw& law, const PlanarState& p, PairListView list,
+                               const PairResults& r, std::size_t begin, std::size_t end, double dt,
+                               bool update_shear) {
   static auto kernel = xsimd::dispatch<Archs>(PairKernel{});
-  const std::size_t n = list.i.size(), full = n - n % simd_width();
-  const PairBatchArgs args{p.x.data(),    p.z.data(),      p.vx.data(),    p.vz.data(),
-                           p.w.data(),    p.radius.data(), p.mass.data(),  list.i.data(),
-                           list.j.data(), list.sx.data(),  list.sz.data(), f.fx.data(),
-                           f.fz.data(),   f.t.data(),      full,           dt,
+  const std::size_t full = (end - begin) - (end - begin) % simd_width();
+  const PairBatchArgs args{p.x.data(),     p.z.data(),     p.vx.data(),         p.vz.data(),
+                           p.w.data(),     p.radius.data(), p.mass.data(),      list.i.data(),
+                           list.j.data(),  list.sx.data(), list.sz.data(),      r.fx.data(),
+                           r.fz.data(),    r.ti.data(),    r.tj.data(),         r.ratio.data(),
+                           r.touching.data(), begin,       full,                dt,
                            update_shear};
-  ContactStats stats = kernel(law, args);
-  // The last pairs (fewer than a batch): the scalar kernel, continuing in list order.
-  if (full < n) {
-    const PairListView rest{list.i.subspan(full), list.j.subspan(full), list.sx.subspan(full),
-                            list.sz.subspan(full)};
-    merge(stats, pair_forces(law, p, rest, f, dt, update_shear));
-  }
+  ContactStats stats = full ? kernel(law, args) : ContactStats{};
+  // The last pairs (fewer than a batch): the scalar code, continuing in list order.
+  if (begin + full < end)
+    merge(stats, pair_results(law, p, list, r, begin + full, end, dt, update_shear));
   return stats;
 }
 

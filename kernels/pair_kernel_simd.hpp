@@ -1,8 +1,8 @@
 #pragma once
-// The pair force kernel over SIMD batches of candidate pairs. The contact law runs on whole
-// batches (kernels/simd.hpp); the forces are then added to the particles one pair after the
-// other in list order, exactly as the scalar kernel adds them, so the results are bitwise
-// those of pair_forces() (test: tests/kernels/test_simd.cpp). Dispatched at run time to the
+// pair_results() over SIMD batches of candidate pairs: the contact law runs on whole batches
+// (kernels/simd.hpp), lane by lane the same IEEE operations as the scalar code, so the results
+// (and, through accumulate_pairs(), the forces) are bitwise those of pair_forces() (test:
+// tests/kernels/test_simd.cpp). Dispatched at run time to the
 // best of AVX-512, AVX2 and SSE2 that the machine has; each is compiled in its own file with
 // its own target flags (kernels/simd_*.cpp).
 #include <cstdint>
@@ -19,10 +19,11 @@ namespace silo {
 // copy for code that runs where AVX-512 is absent.
 struct PairBatchArgs {
   const double *x, *z, *vx, *vz, *w, *radius, *mass;
-  const std::uint32_t *i, *j;
-  double *sx, *sz;
-  double *fx, *fz, *t;
-  std::size_t pairs; // a multiple of the batch width
+  const std::uint32_t *i, *j;                // the pairs begin .. begin + pairs
+  double *sx, *sz;                           // their shear (same offsets)
+  double *fx, *fz, *ti, *tj, *ratio;         // their results (same offsets)
+  std::uint8_t* touching;
+  std::size_t begin, pairs; // pairs: a multiple of the batch width
   double dt;
   bool update_shear;
 };
@@ -43,9 +44,11 @@ extern template ContactStats PairKernel::operator()<xsimd::sse2>(xsimd::sse2, co
 // The batch width of each instruction set, in doubles.
 std::size_t simd_width();
 
-// pair_forces() on the best instruction set available.
-ContactStats pair_forces_simd(const ContactLaw& law, const PlanarState& p, PairListView list,
-                              const PlanarForces& f, double dt, bool update_shear);
+// pair_results() on the best instruction set available (the last pairs that do not fill a
+// batch by the scalar code).
+ContactStats pair_results_simd(const ContactLaw& law, const PlanarState& p, PairListView list,
+                               const PairResults& r, std::size_t begin, std::size_t end, double dt,
+                               bool update_shear);
 
 // The instruction set pair_forces_simd() uses on this machine: "avx512f", "avx2" or "sse2".
 std::string simd_arch();

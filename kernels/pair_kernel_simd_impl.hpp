@@ -17,10 +17,10 @@ ContactStats PairKernel::operator()(Arch, const ContactLaw& law, const PairBatch
   alignas(64) double xi[W], zi[W], vxi[W], vzi[W], wi[W], ri[W], mi[W];
   alignas(64) double xj[W], zj[W], vxj[W], vzj[W], wj[W], rj[W], mj[W];
   alignas(64) double sx[W], sz[W];
-  alignas(64) double ofx[W], ofz[W], oti[W], otj[W], osx[W], osz[W], oratio[W];
+  alignas(64) double osx[W], osz[W];
   alignas(64) bool in[W];
   const bool forget = !law.keep_shear_until_rebuild;
-  for (std::size_t k0 = 0; k0 < a.pairs; k0 += W) {
+  for (std::size_t k0 = a.begin; k0 < a.begin + a.pairs; k0 += W) {
     for (std::size_t l = 0; l < W; ++l) {
       const std::uint32_t i = a.i[k0 + l], j = a.j[k0 + l];
       xi[l] = a.x[i], zi[l] = a.z[i], vxi[l] = a.vx[i], vzi[l] = a.vz[i], wi[l] = a.w[i];
@@ -38,8 +38,10 @@ ContactStats PairKernel::operator()(Arch, const ContactLaw& law, const PairBatch
     const auto touching = d2 < radsum * radsum; // in_contact(), lane by lane
     touching.store_aligned(in);
     if (!xsimd::any(touching)) {
-      if (forget)
-        for (std::size_t l = 0; l < W; ++l) a.sx[k0 + l] = 0.0, a.sz[k0 + l] = 0.0;
+      for (std::size_t l = 0; l < W; ++l) {
+        a.touching[k0 + l] = 0;
+        if (forget) a.sx[k0 + l] = 0.0, a.sz[k0 + l] = 0.0;
+      }
       continue;
     }
     const B r = xsimd::sqrt(d2);
@@ -54,30 +56,23 @@ ContactStats PairKernel::operator()(Arch, const ContactLaw& law, const PairBatch
     VecB<Arch> shear{B::load_aligned(sx), B::load_aligned(sz)};
     const auto c = hertz_mindlin<VecB<Arch>, B, B>(law, r_star, m_star, d, rinv, delta, v_rel,
                                                    w_lever, shear, a.update_shear, a.dt);
-    c.force.x.store_aligned(ofx);
-    c.force.z.store_aligned(ofz);
-    (neg(ci) * c.n_cross_ft).store_aligned(oti);
-    (neg(cj) * c.n_cross_ft).store_aligned(otj);
+    c.force.x.store_unaligned(a.fx + k0);
+    c.force.z.store_unaligned(a.fz + k0);
+    (neg(ci) * c.n_cross_ft).store_unaligned(a.ti + k0);
+    (neg(cj) * c.n_cross_ft).store_unaligned(a.tj + k0);
     shear.x.store_aligned(osx);
     shear.z.store_aligned(osz);
-    (delta / xsimd::min(bri, brj)).store_aligned(oratio);
-    // Added in list order, as pair_forces() adds them.
+    (delta / xsimd::min(bri, brj)).store_unaligned(a.ratio + k0);
     for (std::size_t l = 0; l < W; ++l) {
       const std::size_t k = k0 + l;
+      a.touching[k] = in[l] ? 1 : 0;
       if (!in[l]) {
         if (forget) a.sx[k] = 0.0, a.sz[k] = 0.0;
         continue;
       }
-      const std::uint32_t i = a.i[k], j = a.j[k];
       a.sx[k] = osx[l], a.sz[k] = osz[l];
-      a.fx[i] += ofx[l];
-      a.fz[i] += ofz[l];
-      a.fx[j] += -ofx[l];
-      a.fz[j] += -ofz[l];
-      a.t[i] += oti[l];
-      a.t[j] += otj[l];
       ++stats.contacts;
-      if (!(oratio[l] <= stats.max_overlap_ratio)) stats.max_overlap_ratio = oratio[l];
+      if (!(a.ratio[k] <= stats.max_overlap_ratio)) stats.max_overlap_ratio = a.ratio[k];
     }
   }
   return stats;

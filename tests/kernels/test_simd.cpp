@@ -35,8 +35,7 @@ Case make_case(std::size_t pairs, std::uint64_t seed) {
     c.r.push_back(r);
     c.m.push_back(sphere_mass(r, 2500.0));
     c.vx.push_back(2 * u(g) - 1), c.vz.push_back(2 * u(g) - 1), c.w.push_back(1000 * (u(g) - 0.5));
-    c.fx.push_back(1e-4 * (u(g) - 0.5)), c.fz.push_back(1e-4 * (u(g) - 0.5));
-    c.t.push_back(1e-8 * (u(g) - 0.5));
+    c.fx.push_back(0.0), c.fz.push_back(0.0), c.t.push_back(0.0); // as after the engine's fill
   }
   for (std::size_t p = 0; p < pairs; ++p) {
     const std::size_t a = 2 * p, b = a + 1;
@@ -61,21 +60,37 @@ bool same(const std::vector<double>& a, const std::vector<double>& b) {
   return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
 }
 
-template <class Arch> ContactStats run_arch(const ContactLaw& law, Case& c, double dt, bool upd) {
+// The two passes: the contact law's results (by `law_pass`), then the particles' sums.
+template <class LawPass> ContactStats two_pass(Case& c, LawPass law_pass) {
+  const std::size_t n = c.i.size();
+  std::vector<double> fx(n), fz(n), ti(n), tj(n), ratio(n);
+  std::vector<std::uint8_t> touching(n);
+  const PairResults res{fx, fz, ti, tj, ratio, touching};
   const PlanarState s{c.x, c.z, c.vx, c.vz, c.w, c.r, c.m};
-  const PlanarForces f{c.fx, c.fz, c.t};
   const PairListView list{c.i, c.j, c.sx, c.sz};
-  const std::size_t width = Arch::alignment() / sizeof(double);
-  const std::size_t full = list.i.size() - list.i.size() % width;
-  const PairBatchArgs args{c.x.data(),  c.z.data(),  c.vx.data(), c.vz.data(), c.w.data(),
-                           c.r.data(),  c.m.data(),  c.i.data(),  c.j.data(),  c.sx.data(),
-                           c.sz.data(), c.fx.data(), c.fz.data(), c.t.data(),  full,
-                           dt,          upd};
-  ContactStats st = PairKernel{}(Arch{}, law, args);
-  const PairListView rest{list.i.subspan(full), list.j.subspan(full), list.sx.subspan(full),
-                          list.sz.subspan(full)};
-  merge(st, pair_forces(law, s, rest, f, dt, upd));
+  const ContactStats st = law_pass(s, list, res);
+  std::vector<std::uint32_t> start, entry;
+  pair_incidence(c.i, c.j, c.x.size(), start, entry);
+  // The forces start at zero (as after the engine's fill): accumulate_pairs sets the sums.
+  accumulate_pairs(start, entry, res, PlanarForces{c.fx, c.fz, c.t}, 0, c.x.size());
   return st;
+}
+
+template <class Arch> ContactStats run_arch(const ContactLaw& law, Case& c, double dt, bool upd) {
+  return two_pass(c, [&](const PlanarState& s, PairListView list, const PairResults& res) {
+    const std::size_t n = list.i.size();
+    const std::size_t width = Arch::alignment() / sizeof(double);
+    const std::size_t full = n - n % width;
+    const PairBatchArgs args{c.x.data(),    c.z.data(),    c.vx.data(),          c.vz.data(),
+                             c.w.data(),    c.r.data(),    c.m.data(),           c.i.data(),
+                             c.j.data(),    c.sx.data(),   c.sz.data(),          res.fx.data(),
+                             res.fz.data(), res.ti.data(), res.tj.data(),        res.ratio.data(),
+                             res.touching.data(), 0,       full,                 dt,
+                             upd};
+    ContactStats st = PairKernel{}(Arch{}, law, args);
+    merge(st, pair_results(law, s, list, res, full, n, dt, upd));
+    return st;
+  });
 }
 
 } // namespace
@@ -123,13 +138,21 @@ TEST_CASE("SIMD pair kernel equals the scalar kernel bit for bit", "[kernels][si
         check("avx2", [&](Case& c) { return run_arch<xsimd::avx2>(law, c, dt, update); });
       if (avail.avx512f)
         check("avx512f", [&](Case& c) { return run_arch<xsimd::avx512f>(law, c, dt, update); });
+      check("scalar two-pass", [&](Case& c) {
+        return two_pass(c, [&](const PlanarState& s, PairListView l, const PairResults& r) {
+          return pair_results(law, s, l, r, 0, l.i.size(), dt, update);
+        });
+      });
       check("dispatched", [&](Case& c) {
-        return pair_forces_simd(law, PlanarState{c.x, c.z, c.vx, c.vz, c.w, c.r, c.m},
-                                PairListView{c.i, c.j, c.sx, c.sz}, PlanarForces{c.fx, c.fz, c.t},
-                                dt, update);
+        return two_pass(c, [&](const PlanarState& s, PairListView l, const PairResults& r) {
+          // In uneven chunks, as threads could take them: the results do not depend on it.
+          ContactStats st = pair_results_simd(law, s, l, r, 0, 37, dt, update);
+          merge(st, pair_results_simd(law, s, l, r, 37, l.i.size(), dt, update));
+          return st;
+        });
       });
     }
-  CHECK(checked >= 128);
+  CHECK(checked >= 192);
 }
 
 TEST_CASE("the random contacts both stick and slide", "[kernels][simd]") {

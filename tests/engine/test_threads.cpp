@@ -1,0 +1,88 @@
+// Deterministic threads: a bed of 20000 particles (several chunks of pairs and particles, so
+// that every parallel loop is split) stepped on 1, 2 and 3 threads, and with the scalar
+// kernel, gives the same bits: positions, velocities, spins, forces and shear.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <vector>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#include "world.hpp"
+
+using namespace silo;
+
+namespace {
+
+World bed(bool simd) {
+  const double d = 1e-3, a = 0.9995 * d, hz = a * std::sqrt(3.0) / 2;
+  const std::size_t n = 20000, per_row = 100;
+  std::mt19937_64 g(5);
+  std::uniform_real_distribution<double> u(-2e-4 * d, 2e-4 * d);
+  Particles p;
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t row = k / per_row, col = k % per_row;
+    const double r = 0.5 * d * (1 + 0.1 * u(g) / d);
+    p.add(std::uint32_t((k * 7919) % n), // ids not in memory order
+          0.5 * d + double(col) * a + (row % 2 ? 0.5 * a : 0.0) + u(g),
+          0.5 * d + 1e-4 * d + double(row) * hz + u(g), 0.01 * u(g) / d, 0.0, 0.0, r,
+          sphere_mass(r, 2500.0));
+  }
+  const double width = (double(per_row) + 0.5) * a + 1e-4 * d;
+  std::vector<Wall> walls = {{Wall::Kind::plane, {0, 0}, {1, 0}, {}, {}},
+                             {Wall::Kind::plane, {width, 0}, {-1, 0}, {}, {}},
+                             {Wall::Kind::segment, {}, {}, {0, 0}, {0.4 * width, 0}},
+                             {Wall::Kind::segment, {}, {}, {0.6 * width, 0}, {width, 0}}};
+  WorldConfig c;
+  c.pair_law = mix(Material{}, Material{});
+  c.wall_law = c.pair_law;
+  c.gravity = {0, -9.81};
+  c.dt = 1e-5;
+  c.skin = 0.1 * d;
+  c.simd = simd;
+  return World(std::move(p), walls, c);
+}
+
+std::vector<double> state_after(int threads, bool simd) {
+#ifdef _OPENMP
+  omp_set_num_threads(threads);
+#else
+  (void)threads;
+#endif
+  World w = bed(simd);
+  REQUIRE_FALSE(w.setup_forces().failed);
+  for (int s = 0; s < 300; ++s) {
+    if (s == 150) w.sort_by_cells();
+    REQUIRE_FALSE(w.step().failed);
+  }
+  std::vector<double> out;
+  const auto& p = w.particles();
+  std::vector<std::size_t> by_id(p.size());
+  for (std::size_t k = 0; k < p.size(); ++k) by_id[p.id[k]] = k;
+  for (std::size_t id = 0; id < p.size(); ++id) {
+    const std::size_t k = by_id[id];
+    for (const auto* v : {&p.x, &p.z, &p.vx, &p.vz, &p.w, &p.fx, &p.fz, &p.t}) out.push_back((*v)[k]);
+  }
+  out.push_back(double(w.contacts()));
+  return out;
+}
+
+} // namespace
+
+TEST_CASE("1, 2 and 3 threads and the scalar kernel give the same bits", "[engine][threads]") {
+  const auto one = state_after(1, true);
+  CHECK(one.back() > 30000); // contacts: a loaded bed
+  for (int threads : {2, 3}) {
+    const auto many = state_after(threads, true);
+    INFO(threads << " threads");
+    CHECK(std::memcmp(one.data(), many.data(), one.size() * sizeof(double)) == 0);
+  }
+  const auto scalar = state_after(2, false);
+  CHECK(std::memcmp(one.data(), scalar.data(), one.size() * sizeof(double)) == 0);
+#ifdef _OPENMP
+  omp_set_num_threads(omp_get_num_procs());
+#endif
+}
