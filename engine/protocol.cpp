@@ -9,9 +9,13 @@
 #include <numbers>
 #include <sstream>
 #include <unistd.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #include "cell_grid.hpp"
 #include "contact_test.hpp"
+#include "pair_kernel_simd.hpp"
 #include "recorder.hpp"
 #include "rng.hpp"
 #include "state_io.hpp"
@@ -691,8 +695,15 @@ void SiloRun::write_summary(double wall) {
     for (double c : counts) var += (c / bt - mean) * (c / bt - mean) / (blocks - 1);
     err = std::sqrt(var / blocks);
   }
-  std::fprintf(f, "{\n  \"version\": \"0.1.0\",\n  \"threads\": 1,\n  \"wall_seconds\": %.3f,\n",
-               wall);
+#ifdef _OPENMP
+  const int threads = omp_get_max_threads();
+#else
+  const int threads = 1;
+#endif
+  std::fprintf(f,
+               "{\n  \"version\": \"0.1.0\",\n  \"threads\": %d,\n  \"simd\": \"%s\",\n  "
+               "\"wall_seconds\": %.3f,\n",
+               threads, s_.simd ? simd_arch().c_str() : "scalar", wall);
   std::string scene = s_.resolved_toml(), esc;
   for (char c : scene) {
     if (c == '"' || c == '\\')

@@ -7,6 +7,9 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #include "protocol.hpp"
 #include "run.hpp"
@@ -61,12 +64,20 @@ int main(int argc, char** argv) {
                  "testing: act as if SIGINT arrived at this step")
       ->group("");
   app.add_flag("--quiet", quiet, "no progress lines");
+  int threads = 0;
+  app.add_option("--threads", threads,
+                 "threads for the engine's loops (default: OMP_NUM_THREADS, else every core); "
+                 "results do not depend on it")
+      ->check(CLI::Range(1, 1024));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);
     return code == 0 ? silo::exit_ok : silo::exit_invalid_input;
   }
+#ifdef _OPENMP
+  if (threads > 0) omp_set_num_threads(threads);
+#endif
   try {
     silo::Scene scene = resume ? silo::scene_of_state_file(*resume + "/checkpoint.bin")
                         : scene_file.empty() ? default_scene()

@@ -3,6 +3,7 @@
 #include "pair_kernel_simd.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -60,18 +61,35 @@ bool World::needs_rebuild() const {
     return true;
   const double half = 0.5 * config_.skin;
   const double limit = half * half;
-  for (std::size_t i = 0; i < p_.size(); ++i) {
-    const double dx = p_.x[i] - x_built_[i], dz = p_.z[i] - z_built_[i];
-    if (!(dx * dx + dz * dz <= limit)) return true; // also true for NaN
-  }
-  return false;
+  std::atomic<bool> moved{false};
+  for_ranges(p_.size(), [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      const double dx = p_.x[i] - x_built_[i], dz = p_.z[i] - z_built_[i];
+      if (!(dx * dx + dz * dz <= limit)) { // also true for NaN
+        moved.store(true, std::memory_order_relaxed);
+        return;
+      }
+    }
+  });
+  return moved.load();
 }
 
 void World::rebuild_neighbours() {
   grid_.build(p_.x, p_.z, 2.0 * max_radius_ + config_.skin);
+  // Candidates by bands of cell rows in parallel, concatenated in band order, then sorted (the
+  // sorted list does not depend on how the rows were split).
+  const std::int64_t rows = grid_.rows(), band = 16;
+  const std::int64_t bands = (rows + band - 1) / band;
+  band_keys_.resize(std::size_t(bands));
+#pragma omp parallel for schedule(static) if (bands > 1 && p_.size() > chunk)
+  for (std::int64_t b = 0; b < bands; ++b) {
+    band_keys_[std::size_t(b)].clear();
+    grid_.candidate_pairs(p_.x, p_.z, p_.radius, p_.id, config_.skin, band_keys_[std::size_t(b)],
+                          b * band, std::min(rows, (b + 1) * band));
+  }
   keys_.clear();
-  grid_.candidate_pairs(p_.x, p_.z, p_.radius, p_.id, config_.skin, keys_);
-  std::sort(keys_.begin(), keys_.end());
+  for (const auto& k : band_keys_) keys_.insert(keys_.end(), k.begin(), k.end());
+  sort_pair_keys(keys_, index_of_id_.size(), sort_scratch_, sort_count_);
   pairs_.rebuild(keys_, index_of_id_);
   forget_separated(p_.state(), pairs_.view());
   pair_incidence(pairs_.first(), pairs_.second(), p_.size(), incidence_start_, incidence_);
@@ -92,15 +110,25 @@ void World::rebuild_wall_lists() {
 }
 
 StepFailure World::compute_forces(bool update_shear) {
-  for (std::size_t i = 0; i < p_.size(); ++i) {
-    if (!std::isfinite(p_.x[i]) || !std::isfinite(p_.z[i]) || !std::isfinite(p_.vx[i]) ||
-        !std::isfinite(p_.vz[i]) || !std::isfinite(p_.w[i])) {
-      char buf[200];
-      std::snprintf(buf, sizeof buf,
-                    "particle %u has a non-finite position or velocity at step %llu", p_.id[i],
-                    (unsigned long long)step_);
-      return {true, buf};
-    }
+  auto finite = [&](std::size_t i) {
+    return std::isfinite(p_.x[i]) && std::isfinite(p_.z[i]) && std::isfinite(p_.vx[i]) &&
+           std::isfinite(p_.vz[i]) && std::isfinite(p_.w[i]);
+  };
+  std::atomic<bool> bad{false};
+  for_ranges(p_.size(), [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i)
+      if (!finite(i)) {
+        bad.store(true, std::memory_order_relaxed);
+        return;
+      }
+  });
+  if (bad.load()) {
+    std::size_t i = 0;
+    while (finite(i)) ++i; // the first one, whatever the threads
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "particle %u has a non-finite position or velocity at step %llu",
+                  p_.id[i], (unsigned long long)step_);
+    return {true, buf};
   }
   if (needs_rebuild()) rebuild_neighbours();
   // Pairs first, then the walls in scene order: the order LIGGGHTS sums them in. The pairs in
@@ -126,11 +154,9 @@ StepFailure World::compute_forces(bool update_shear) {
   }
   ContactStats stats;
   for (std::size_t c = 0; c < nchunks; ++c) merge(stats, chunk_stats_[c]);
-  const std::size_t pchunks = (n + chunk - 1) / chunk;
-#pragma omp parallel for schedule(static) if (pchunks > 1)
-  for (std::size_t c = 0; c < pchunks; ++c)
-    accumulate_pairs(incidence_start_, incidence_, res, forces, c * chunk,
-                     std::min(n, (c + 1) * chunk));
+  for_ranges(n, [&](std::size_t b, std::size_t e) {
+    accumulate_pairs(incidence_start_, incidence_, res, forces, b, e);
+  });
   for (std::size_t w = 0; w < walls_.size(); ++w) {
     std::span<double> ox;
     for (std::size_t k = 0; k < tracked_.size(); ++k)
@@ -168,8 +194,8 @@ namespace {
 // The particles [b, e) of a state: what a thread integrates.
 PlanarState slice(const PlanarState& s, std::size_t b, std::size_t e) {
   const std::size_t n = e - b;
-  return {s.x.subspan(b, n),      s.z.subspan(b, n),      s.vx.subspan(b, n), s.vz.subspan(b, n),
-          s.w.subspan(b, n),      s.radius.subspan(b, n), s.mass.subspan(b, n)};
+  return {s.x.subspan(b, n), s.z.subspan(b, n),      s.vx.subspan(b, n),  s.vz.subspan(b, n),
+          s.w.subspan(b, n), s.radius.subspan(b, n), s.mass.subspan(b, n)};
 }
 PlanarForces slice(const PlanarForces& f, std::size_t b, std::size_t e) {
   const std::size_t n = e - b;
@@ -180,13 +206,10 @@ PlanarForces slice(const PlanarForces& f, std::size_t b, std::size_t e) {
 void World::integrate(bool kick_only) {
   const auto s = p_.state();
   const auto f = p_.forces();
-  const std::size_t n = p_.size(), chunks = (n + chunk - 1) / chunk;
-#pragma omp parallel for schedule(static) if (chunks > 1)
-  for (std::size_t c = 0; c < chunks; ++c) {
-    const std::size_t b = c * chunk, e = std::min(n, b + chunk);
+  for_ranges(p_.size(), [&](std::size_t b, std::size_t e) {
     kick(slice(s, b, e), slice(f, b, e), config_.gravity, config_.dt);
     if (!kick_only) drift(slice(s, b, e), config_.dt);
-  }
+  });
 }
 
 StepFailure World::step() {

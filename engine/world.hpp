@@ -4,6 +4,9 @@
 #include <cstdint>
 #include <string>
 #include <vector>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #include "cell_grid.hpp"
 #include "contact_list.hpp"
@@ -82,9 +85,25 @@ public:
 
 private:
   void rebuild_neighbours();
-  void rebuild_wall_lists(); // the particles within reach of each wall
+  void rebuild_wall_lists();      // the particles within reach of each wall
   void integrate(bool kick_only); // kick (and drift) every particle, in parallel chunks
-  void index_ids();          // index_of_id_ from p_.id
+  // Calls f(begin, end) on an even split of [0, n) over the threads (one range when n is
+  // small): for loops whose every iteration is independent, so the split changes no bit.
+  template <class F> void for_ranges(std::size_t n, F f) const {
+#ifdef _OPENMP
+    if (n > chunk) {
+#pragma omp parallel
+      {
+        const std::size_t t = std::size_t(omp_get_thread_num()),
+                          nt = std::size_t(omp_get_num_threads());
+        f(n * t / nt, n * (t + 1) / nt);
+      }
+      return;
+    }
+#endif
+    f(0, n);
+  }
+  void index_ids(); // index_of_id_ from p_.id
   bool needs_rebuild() const;
   StepFailure compute_forces(bool update_shear);
 
@@ -101,6 +120,9 @@ private:
   std::vector<std::uint8_t> res_touching_;
   std::vector<std::uint32_t> incidence_start_, incidence_;
   std::vector<ContactStats> chunk_stats_;
+  std::vector<std::vector<std::uint64_t>> band_keys_; // candidate keys per band of cell rows
+  std::vector<std::uint64_t> sort_scratch_;
+  std::vector<std::uint32_t> sort_count_;
   std::vector<std::size_t> tracked_;
   std::vector<std::vector<double>> wfx_;
   bool force_rebuild_ = false;

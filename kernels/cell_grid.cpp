@@ -40,10 +40,17 @@ void CellGrid::build(std::span<const double> x, std::span<const double> z, doubl
 void CellGrid::candidate_pairs(std::span<const double> x, std::span<const double> z,
                                std::span<const double> radius, std::span<const std::uint32_t> id,
                                double skin, std::vector<std::uint64_t>& keys) const {
+  candidate_pairs(x, z, radius, id, skin, keys, 0, nz_);
+}
+
+void CellGrid::candidate_pairs(std::span<const double> x, std::span<const double> z,
+                               std::span<const double> radius, std::span<const std::uint32_t> id,
+                               double skin, std::vector<std::uint64_t>& keys,
+                               std::int64_t row_begin, std::int64_t row_end) const {
   // Half-shell scan: a cell looks at itself (j after i) and at four of its eight neighbours,
   // so every pair is found once.
   static constexpr int shell[4][2] = {{1, 0}, {-1, 1}, {0, 1}, {1, 1}};
-  for (std::int64_t cz = 0; cz < nz_; ++cz) {
+  for (std::int64_t cz = row_begin; cz < row_end; ++cz) {
     for (std::int64_t cx = 0; cx < nx_; ++cx) {
       const std::size_t c = std::size_t(cz * nx_ + cx);
       for (std::uint32_t a = start_[c]; a < start_[c + 1]; ++a) {
@@ -63,6 +70,25 @@ void CellGrid::candidate_pairs(std::span<const double> x, std::span<const double
       }
     }
   }
+}
+
+void sort_pair_keys(std::vector<std::uint64_t>& keys, std::size_t ids,
+                    std::vector<std::uint64_t>& scratch, std::vector<std::uint32_t>& count) {
+  count.assign(ids + 1, 0);
+  for (auto k : keys) ++count[(k >> 32) + 1];
+  for (std::size_t i = 0; i < ids; ++i) count[i + 1] += count[i];
+  scratch.resize(keys.size());
+  for (auto k : keys) scratch[count[k >> 32]++] = k; // count[i] ends at bucket i's end
+  // Buckets now end at count[i]; each begins where the previous one ends.
+  std::size_t begin = 0;
+  for (std::size_t i = 0; i < ids; ++i) {
+    const std::size_t end = count[i];
+    for (std::size_t a = begin + 1; a < end; ++a)
+      for (std::size_t b = a; b > begin && scratch[b - 1] > scratch[b]; --b)
+        std::swap(scratch[b - 1], scratch[b]);
+    begin = end;
+  }
+  keys.swap(scratch);
 }
 
 } // namespace silo

@@ -20,6 +20,12 @@ public:
   void candidate_pairs(std::span<const double> x, std::span<const double> z,
                        std::span<const double> radius, std::span<const std::uint32_t> id,
                        double skin, std::vector<std::uint64_t>& keys) const;
+  // The same for the cells of rows [row_begin, row_end) only (threads split the rows).
+  void candidate_pairs(std::span<const double> x, std::span<const double> z,
+                       std::span<const double> radius, std::span<const std::uint32_t> id,
+                       double skin, std::vector<std::uint64_t>& keys, std::int64_t row_begin,
+                       std::int64_t row_end) const;
+  std::int64_t rows() const { return nz_; }
 
   // Memory indices in cell order (within a cell, in memory order): a permutation that puts
   // spatial neighbours near each other in memory.
@@ -32,6 +38,11 @@ private:
   std::vector<std::uint32_t> order_;
   std::vector<std::uint32_t> cell_of_;
 };
+
+// Sorts unique pair keys (lo << 32 | hi, lo < hi < ids) by a counting sort on lo and an
+// insertion sort of the few keys sharing it: the order of std::sort, in linear time.
+void sort_pair_keys(std::vector<std::uint64_t>& keys, std::size_t ids,
+                    std::vector<std::uint64_t>& scratch, std::vector<std::uint32_t>& count);
 
 inline std::uint64_t pair_key(std::uint32_t id_a, std::uint32_t id_b) {
   return id_a < id_b ? (std::uint64_t(id_a) << 32) | id_b : (std::uint64_t(id_b) << 32) | id_a;

@@ -19,9 +19,9 @@ namespace silo {
 // copy for code that runs where AVX-512 is absent.
 struct PairBatchArgs {
   const double *x, *z, *vx, *vz, *w, *radius, *mass;
-  const std::uint32_t *i, *j;                // the pairs begin .. begin + pairs
-  double *sx, *sz;                           // their shear (same offsets)
-  double *fx, *fz, *ti, *tj, *ratio;         // their results (same offsets)
+  const std::uint32_t *i, *j;        // the pairs begin .. begin + pairs
+  double *sx, *sz;                   // their shear (same offsets)
+  double *fx, *fz, *ti, *tj, *ratio; // their results (same offsets)
   std::uint8_t* touching;
   std::size_t begin, pairs; // pairs: a multiple of the batch width
   double dt;

@@ -64,7 +64,8 @@ std::vector<double> state_after(int threads, bool simd) {
   for (std::size_t k = 0; k < p.size(); ++k) by_id[p.id[k]] = k;
   for (std::size_t id = 0; id < p.size(); ++id) {
     const std::size_t k = by_id[id];
-    for (const auto* v : {&p.x, &p.z, &p.vx, &p.vz, &p.w, &p.fx, &p.fz, &p.t}) out.push_back((*v)[k]);
+    for (const auto* v : {&p.x, &p.z, &p.vx, &p.vz, &p.w, &p.fx, &p.fz, &p.t})
+      out.push_back((*v)[k]);
   }
   out.push_back(double(w.contacts()));
   return out;

@@ -81,11 +81,26 @@ template <class Arch> ContactStats run_arch(const ContactLaw& law, Case& c, doub
     const std::size_t n = list.i.size();
     const std::size_t width = Arch::alignment() / sizeof(double);
     const std::size_t full = n - n % width;
-    const PairBatchArgs args{c.x.data(),    c.z.data(),    c.vx.data(),          c.vz.data(),
-                             c.w.data(),    c.r.data(),    c.m.data(),           c.i.data(),
-                             c.j.data(),    c.sx.data(),   c.sz.data(),          res.fx.data(),
-                             res.fz.data(), res.ti.data(), res.tj.data(),        res.ratio.data(),
-                             res.touching.data(), 0,       full,                 dt,
+    const PairBatchArgs args{c.x.data(),
+                             c.z.data(),
+                             c.vx.data(),
+                             c.vz.data(),
+                             c.w.data(),
+                             c.r.data(),
+                             c.m.data(),
+                             c.i.data(),
+                             c.j.data(),
+                             c.sx.data(),
+                             c.sz.data(),
+                             res.fx.data(),
+                             res.fz.data(),
+                             res.ti.data(),
+                             res.tj.data(),
+                             res.ratio.data(),
+                             res.touching.data(),
+                             0,
+                             full,
+                             dt,
                              upd};
     ContactStats st = PairKernel{}(Arch{}, law, args);
     merge(st, pair_results(law, s, list, res, full, n, dt, upd));

@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# Perf regression check: the instruction count (valgrind --tool=callgrind, one thread) of a
+# fixed short scene, a settled lattice of 1000 particles in a box stepped 300 times, against
+# the committed baseline perf/callgrind_baseline.txt; fails on an increase of more than 5 %.
+# Valgrind does not run AVX-512: under it the SIMD kernel dispatches to AVX2 by itself, so the
+# ordinary build is the one measured.
+#   perf/callgrind_check.sh [BUILD_DIR]                # check (CI runs this)
+#   perf/callgrind_check.sh [BUILD_DIR] --rebaseline   # accept the present count
+set -euo pipefail
+build=${1:-build}
+mode=${2:-check}
+here=$(cd "$(dirname "$0")" && pwd)
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+python3 - "$tmp/scene.toml" <<'PY'
+import math, sys
+d, a = 1e-3, 0.9995e-3
+hz, per_row, n = a * math.sqrt(3) / 2, 25, 1000
+with open(sys.argv[1], "w") as f:
+    f.write("[time]\ndt = 1.0e-5\nsteps = 300\n[output]\nevery_steps = 300\n"
+            "[checks]\ninitial_overlap_max = 0.01\n")
+    for k in range(n):
+        row, col = divmod(k, per_row)
+        x = 0.5 * d + col * a + (0.5 * a if row % 2 else 0) + 1e-7 * ((k * 7919) % 13 - 6)
+        z = 0.5 * d + 1e-7 + row * hz
+        f.write(f"[[particles]]\ndiameter = {d}\nposition = [{x!r}, {z!r}]\n")
+    w = (per_row + 0.5) * a + 1e-7
+    f.write("[[walls]]\ntype = \"plane\"\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n")
+    f.write(f"[[walls]]\ntype = \"plane\"\npoint = [{w!r}, 0.0]\nnormal = [-1.0, 0.0]\n")
+    f.write("[[walls]]\ntype = \"plane\"\npoint = [0.0, 0.0]\nnormal = [0.0, 1.0]\n")
+PY
+OMP_NUM_THREADS=1 valgrind --tool=callgrind --callgrind-out-file="$tmp/out" \
+  "$build/engine/silo_run" "$tmp/scene.toml" --out "$tmp/traj.bin" > /dev/null 2> "$tmp/log"
+count=$(grep -m1 '^summary:' "$tmp/out" | awk '{print $2}')
+[ -n "$count" ] || { cat "$tmp/log"; echo "callgrind_check: no instruction count" >&2; exit 2; }
+if [ "$mode" = --rebaseline ]; then
+  echo "$count" > "$here/callgrind_baseline.txt"
+  echo "callgrind_check: baseline set to $count instructions"
+  exit 0
+fi
+base=$(cat "$here/callgrind_baseline.txt")
+python3 - "$count" "$base" <<'PY'
+import sys
+count, base = int(sys.argv[1]), int(sys.argv[2])
+ratio = count / base
+print(f"callgrind_check: {count} instructions, baseline {base}: {100 * (ratio - 1):+.2f} %")
+if ratio > 1.05:
+    print("callgrind_check: more than 5 % above the baseline (perf/callgrind_check.sh "
+          "--rebaseline accepts it, with a reason in the commit)", file=sys.stderr)
+    sys.exit(1)
+PY
