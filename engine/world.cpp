@@ -92,7 +92,7 @@ void World::rebuild_neighbours() {
   sort_pair_keys(keys_, index_of_id_.size(), sort_scratch_, sort_count_);
   pairs_.rebuild(keys_, index_of_id_);
   forget_separated(p_.state(), pairs_.view());
-  pair_incidence(pairs_.first(), pairs_.second(), p_.size(), incidence_start_, incidence_);
+  pair_incidence(pairs_.first(), pairs_.second(), p_.size(), incidence_start_, slot_of_);
   x_built_ = p_.x;
   z_built_ = p_.z;
   force_rebuild_ = false;
@@ -136,9 +136,8 @@ StepFailure World::compute_forces(bool update_shear) {
   // the list (their statistics merged in chunk order), then every particle sums its pairs'
   // results in list order (the incidence lists), as the one-pass kernel would.
   const std::size_t np = pairs_.size(), n = p_.size();
-  res_fx_.resize(np), res_fz_.resize(np), res_ti_.resize(np), res_tj_.resize(np);
-  res_ratio_.resize(np), res_touching_.resize(np);
-  const PairResults res{res_fx_, res_fz_, res_ti_, res_tj_, res_ratio_, res_touching_};
+  slots_.resize(2 * np);
+  const PairResults res{slots_, slot_of_};
   const auto state = p_.state();
   const auto forces = p_.forces();
   const auto list = pairs_.view();
@@ -155,7 +154,7 @@ StepFailure World::compute_forces(bool update_shear) {
   ContactStats stats;
   for (std::size_t c = 0; c < nchunks; ++c) merge(stats, chunk_stats_[c]);
   for_ranges(n, [&](std::size_t b, std::size_t e) {
-    accumulate_pairs(incidence_start_, incidence_, res, forces, b, e);
+    accumulate_pairs(incidence_start_, slots_, forces, b, e);
   });
   for (std::size_t w = 0; w < walls_.size(); ++w) {
     std::span<double> ox;
@@ -234,7 +233,7 @@ void World::permute(std::span<const std::uint32_t> order) {
   if (x_built_.size() == order.size()) apply(x_built_), apply(z_built_);
   for (std::size_t k = 0; k < p_.size(); ++k) index_of_id_[p_.id[k]] = std::uint32_t(k);
   pairs_.remap(index_of_id_);
-  pair_incidence(pairs_.first(), pairs_.second(), p_.size(), incidence_start_, incidence_);
+  pair_incidence(pairs_.first(), pairs_.second(), p_.size(), incidence_start_, slot_of_);
   if (wall_near_.size() == walls_.size()) rebuild_wall_lists(); // memory indices changed
 }
 
@@ -308,7 +307,7 @@ void World::load(std::FILE* f) {
   for (double r : p_.radius) max_radius_ = std::max(max_radius_, r);
   index_ids();
   pairs_.remap(index_of_id_);
-  pair_incidence(pairs_.first(), pairs_.second(), p_.size(), incidence_start_, incidence_);
+  pair_incidence(pairs_.first(), pairs_.second(), p_.size(), incidence_start_, slot_of_);
   for (auto& v : wfx_) v.assign(p_.size(), 0.0);
   // Not saved: rebuilt from the positions (valid until the next rebuild, see
   // wall_near_list); only particles out of reach, whose wall shear is already zero, are left out.

@@ -9,6 +9,7 @@
 #endif
 
 #include "cell_grid.hpp"
+#include "contact_kernels.hpp"
 #include "contact_list.hpp"
 #include "material.hpp"
 #include "particles.hpp"
@@ -116,9 +117,8 @@ private:
   std::vector<std::vector<std::uint32_t>> wall_near_; // per wall: particles within reach
   // The two-pass pair forces: per-pair results, each particle's pairs, per-chunk statistics.
   static constexpr std::size_t chunk = 1024; // fixed: results do not depend on the threads
-  std::vector<double> res_fx_, res_fz_, res_ti_, res_tj_, res_ratio_;
-  std::vector<std::uint8_t> res_touching_;
-  std::vector<std::uint32_t> incidence_start_, incidence_;
+  std::vector<PairSlot> slots_;              // per pair side, in particle order
+  std::vector<std::uint32_t> incidence_start_, slot_of_; // each particle's slots; pairs'
   std::vector<ContactStats> chunk_stats_;
   std::vector<std::vector<std::uint64_t>> band_keys_; // candidate keys per band of cell rows
   std::vector<std::uint64_t> sort_scratch_;

@@ -57,13 +57,15 @@ ContactStats pair_results(const ContactLaw& law, const PlanarState& p, PairListV
                           bool update_shear) {
   ContactStats stats;
   for (std::size_t k = begin; k < end; ++k) {
+    PairSlot& si = out.slots[out.slot_of[2 * k]];
+    PairSlot& sj = out.slots[out.slot_of[2 * k + 1]];
     const std::uint32_t i = list.i[k], j = list.j[k];
     const Vec2 d{p.x[i] - p.x[j], p.z[i] - p.z[j]};
     const double ri = p.radius[i], rj = p.radius[j];
     const double radsum = ri + rj;
     if (!in_contact(d.x, d.z, radsum)) {
       if (!law.keep_shear_until_rebuild) list.sx[k] = 0.0, list.sz[k] = 0.0;
-      out.touching[k] = 0;
+      si.touching = sj.touching = 0;
       continue;
     }
     const double r = std::sqrt(dot(d, d));
@@ -79,43 +81,37 @@ ContactStats pair_results(const ContactLaw& law, const PlanarState& p, PairListV
     const auto c = hertz_mindlin<Vec2, double>(law, r_star, m_star, d, rinv, delta, v_rel, w_lever,
                                                shear, update_shear, dt);
     list.sx[k] = shear.x, list.sz[k] = shear.z;
-    out.fx[k] = c.force.x, out.fz[k] = c.force.z;
-    out.ti[k] = -ci * c.n_cross_ft, out.tj[k] = -cj * c.n_cross_ft;
-    out.ratio[k] = delta / std::fmin(ri, rj);
-    out.touching[k] = 1;
+    si = {c.force.x, c.force.z, -ci * c.n_cross_ft, 1};
+    sj = {-c.force.x, -c.force.z, -cj * c.n_cross_ft, 1};
     ++stats.contacts;
-    if (!(out.ratio[k] <= stats.max_overlap_ratio)) stats.max_overlap_ratio = out.ratio[k];
+    const double ratio = delta / std::fmin(ri, rj);
+    if (!(ratio <= stats.max_overlap_ratio)) stats.max_overlap_ratio = ratio;
   }
   return stats;
 }
 
 void pair_incidence(std::span<const std::uint32_t> i, std::span<const std::uint32_t> j,
                     std::size_t particles, std::vector<std::uint32_t>& start,
-                    std::vector<std::uint32_t>& entry) {
+                    std::vector<std::uint32_t>& slot_of) {
   start.assign(particles + 1, 0);
   for (std::size_t k = 0; k < i.size(); ++k) ++start[i[k] + 1], ++start[j[k] + 1];
   for (std::size_t q = 0; q < particles; ++q) start[q + 1] += start[q];
-  entry.resize(2 * i.size());
+  slot_of.resize(2 * i.size());
   std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
-  for (std::size_t k = 0; k < i.size(); ++k) { // ascending k: each particle's entries sorted
-    entry[fill[i[k]]++] = std::uint32_t(2 * k);
-    entry[fill[j[k]]++] = std::uint32_t(2 * k + 1);
+  for (std::size_t k = 0; k < i.size(); ++k) { // ascending k: each particle's slots in order
+    slot_of[2 * k] = fill[i[k]]++;
+    slot_of[2 * k + 1] = fill[j[k]]++;
   }
 }
 
-void accumulate_pairs(std::span<const std::uint32_t> start, std::span<const std::uint32_t> entry,
-                      const PairResults& r, const PlanarForces& f, std::size_t begin,
-                      std::size_t end) {
+void accumulate_pairs(std::span<const std::uint32_t> start, std::span<const PairSlot> slots,
+                      const PlanarForces& f, std::size_t begin, std::size_t end) {
   for (std::size_t q = begin; q < end; ++q) {
     double fx = 0.0, fz = 0.0, t = 0.0;
-    for (std::uint32_t e = start[q]; e < start[q + 1]; ++e) {
-      const std::uint32_t k = entry[e] >> 1;
-      if (!r.touching[k]) continue;
-      if ((entry[e] & 1u) == 0) {
-        fx += r.fx[k], fz += r.fz[k], t += r.ti[k];
-      } else {
-        fx += -r.fx[k], fz += -r.fz[k], t += r.tj[k];
-      }
+    for (std::uint32_t s = start[q]; s < start[q + 1]; ++s) {
+      const PairSlot& e = slots[s];
+      if (!e.touching) continue;
+      fx += e.fx, fz += e.fz, t += e.t;
     }
     f.fx[q] = fx, f.fz[q] = fz, f.t[q] = t;
   }

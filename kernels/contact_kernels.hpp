@@ -17,29 +17,31 @@ ContactStats pair_forces(const ContactLaw& law, const PlanarState& p, PairListVi
                          const PlanarForces& f, double dt, bool update_shear);
 
 // The contact law on the pairs [begin, end) of the list, without adding the forces: each
-// pair's results go to r (the two-pass form that threads can share: the pairs in parallel,
-// then each particle sums its pairs in list order, accumulate_pairs). Shear as pair_forces().
+// side of each pair goes to its slot, where its particle's sum will read it (the two-pass form
+// that threads share: the pairs in parallel, then every particle sums its slots in list order,
+// accumulate_pairs). Shear as pair_forces().
+struct PairSlot {
+  double fx, fz, t;       // the force and torque on this side's particle
+  std::uint32_t touching; // 0: the pair is apart, the slot adds nothing
+};
 struct PairResults {
-  std::span<double> fx, fz;         // force on i (on j: its negation)
-  std::span<double> ti, tj;         // torques on i and on j
-  std::span<double> ratio;          // delta / min(R_i, R_j)
-  std::span<std::uint8_t> touching; // 1 where the pair overlaps
+  std::span<PairSlot> slots;
+  std::span<const std::uint32_t> slot_of; // 2k: pair k's i side, 2k + 1: its j side
 };
 ContactStats pair_results(const ContactLaw& law, const PlanarState& p, PairListView list,
                           const PairResults& r, std::size_t begin, std::size_t end, double dt,
                           bool update_shear);
 
-// For each particle, the entries 2k (it is pair k's i) or 2k + 1 (its j), in ascending k:
-// particle q's are entry[start[q] .. start[q + 1]).
+// The slots of each particle, one per pair it belongs to, in ascending pair order: particle
+// q's are slots start[q] .. start[q + 1]; slot_of as PairResults' (size 2 pairs).
 void pair_incidence(std::span<const std::uint32_t> i, std::span<const std::uint32_t> j,
                     std::size_t particles, std::vector<std::uint32_t>& start,
-                    std::vector<std::uint32_t>& entry);
+                    std::vector<std::uint32_t>& slot_of);
 
-// Sets the forces and torques of particles [begin, end) to the sum of their pairs' results
-// in list order: the same additions, in the same order, as pair_forces() makes.
-void accumulate_pairs(std::span<const std::uint32_t> start, std::span<const std::uint32_t> entry,
-                      const PairResults& r, const PlanarForces& f, std::size_t begin,
-                      std::size_t end);
+// Sets the forces and torques of particles [begin, end) to the sum of their slots in order:
+// the same additions, in the same order, as pair_forces() makes.
+void accumulate_pairs(std::span<const std::uint32_t> start, std::span<const PairSlot> slots,
+                      const PlanarForces& f, std::size_t begin, std::size_t end);
 
 // Zeroes the shear of every candidate pair that does not overlap (done at each rebuild; it
 // only matters with ContactLaw::keep_shear_until_rebuild).

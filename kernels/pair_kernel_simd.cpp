@@ -23,11 +23,10 @@ ContactStats pair_results_simd(const ContactLaw& law, const PlanarState& p, Pair
                                bool update_shear) {
   static auto kernel = xsimd::dispatch<Archs>(PairKernel{});
   const std::size_t full = (end - begin) - (end - begin) % simd_width();
-  const PairBatchArgs args{p.x.data(),        p.z.data(),      p.vx.data(),    p.vz.data(),
-                           p.w.data(),        p.radius.data(), p.mass.data(),  list.i.data(),
-                           list.j.data(),     list.sx.data(),  list.sz.data(), r.fx.data(),
-                           r.fz.data(),       r.ti.data(),     r.tj.data(),    r.ratio.data(),
-                           r.touching.data(), begin,           full,           dt,
+  const PairBatchArgs args{p.x.data(),       p.z.data(),      p.vx.data(),    p.vz.data(),
+                           p.w.data(),       p.radius.data(), p.mass.data(),  list.i.data(),
+                           list.j.data(),    list.sx.data(),  list.sz.data(), r.slots.data(),
+                           r.slot_of.data(), begin,           full,           dt,
                            update_shear};
   ContactStats stats = full ? kernel(law, args) : ContactStats{};
   // The last pairs (fewer than a batch): the scalar code, continuing in list order.

@@ -19,11 +19,11 @@ namespace silo {
 // copy for code that runs where AVX-512 is absent.
 struct PairBatchArgs {
   const double *x, *z, *vx, *vz, *w, *radius, *mass;
-  const std::uint32_t *i, *j;        // the pairs begin .. begin + pairs
-  double *sx, *sz;                   // their shear (same offsets)
-  double *fx, *fz, *ti, *tj, *ratio; // their results (same offsets)
-  std::uint8_t* touching;
-  std::size_t begin, pairs; // pairs: a multiple of the batch width
+  const std::uint32_t *i, *j;   // the pairs begin .. begin + pairs
+  double *sx, *sz;              // their shear (same offsets)
+  PairSlot* slots;              // their results, by side (contact_kernels.hpp)
+  const std::uint32_t* slot_of; // 2k, 2k + 1: pair k's slots
+  std::size_t begin, pairs;     // pairs: a multiple of the batch width
   double dt;
   bool update_shear;
 };

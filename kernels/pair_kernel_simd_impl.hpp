@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdint>
 
+#include "contact_kernels.hpp"
 #include "hertz_mindlin.hpp"
 #include "pair_kernel_simd.hpp"
 #include "simd.hpp"
@@ -17,7 +18,7 @@ ContactStats PairKernel::operator()(Arch, const ContactLaw& law, const PairBatch
   alignas(64) double xi[W], zi[W], vxi[W], vzi[W], wi[W], ri[W], mi[W];
   alignas(64) double xj[W], zj[W], vxj[W], vzj[W], wj[W], rj[W], mj[W];
   alignas(64) double sx[W], sz[W];
-  alignas(64) double osx[W], osz[W];
+  alignas(64) double osx[W], osz[W], ofx[W], ofz[W], oti[W], otj[W], oratio[W];
   alignas(64) bool in[W];
   const bool forget = !law.keep_shear_until_rebuild;
   for (std::size_t k0 = a.begin; k0 < a.begin + a.pairs; k0 += W) {
@@ -39,7 +40,8 @@ ContactStats PairKernel::operator()(Arch, const ContactLaw& law, const PairBatch
     touching.store_aligned(in);
     if (!xsimd::any(touching)) {
       for (std::size_t l = 0; l < W; ++l) {
-        a.touching[k0 + l] = 0;
+        a.slots[a.slot_of[2 * (k0 + l)]].touching = 0;
+        a.slots[a.slot_of[2 * (k0 + l) + 1]].touching = 0;
         if (forget) a.sx[k0 + l] = 0.0, a.sz[k0 + l] = 0.0;
       }
       continue;
@@ -56,23 +58,27 @@ ContactStats PairKernel::operator()(Arch, const ContactLaw& law, const PairBatch
     VecB<Arch> shear{B::load_aligned(sx), B::load_aligned(sz)};
     const auto c = hertz_mindlin<VecB<Arch>, B, B>(law, r_star, m_star, d, rinv, delta, v_rel,
                                                    w_lever, shear, a.update_shear, a.dt);
-    c.force.x.store_unaligned(a.fx + k0);
-    c.force.z.store_unaligned(a.fz + k0);
-    (neg(ci) * c.n_cross_ft).store_unaligned(a.ti + k0);
-    (neg(cj) * c.n_cross_ft).store_unaligned(a.tj + k0);
+    c.force.x.store_aligned(ofx);
+    c.force.z.store_aligned(ofz);
+    (neg(ci) * c.n_cross_ft).store_aligned(oti);
+    (neg(cj) * c.n_cross_ft).store_aligned(otj);
     shear.x.store_aligned(osx);
     shear.z.store_aligned(osz);
-    (delta / xsimd::min(bri, brj)).store_unaligned(a.ratio + k0);
+    (delta / xsimd::min(bri, brj)).store_aligned(oratio);
     for (std::size_t l = 0; l < W; ++l) {
       const std::size_t k = k0 + l;
-      a.touching[k] = in[l] ? 1 : 0;
+      PairSlot& si = a.slots[a.slot_of[2 * k]];
+      PairSlot& sj = a.slots[a.slot_of[2 * k + 1]];
       if (!in[l]) {
+        si.touching = sj.touching = 0;
         if (forget) a.sx[k] = 0.0, a.sz[k] = 0.0;
         continue;
       }
       a.sx[k] = osx[l], a.sz[k] = osz[l];
+      si = {ofx[l], ofz[l], oti[l], 1};
+      sj = {-ofx[l], -ofz[l], otj[l], 1};
       ++stats.contacts;
-      if (!(a.ratio[k] <= stats.max_overlap_ratio)) stats.max_overlap_ratio = a.ratio[k];
+      if (!(oratio[l] <= stats.max_overlap_ratio)) stats.max_overlap_ratio = oratio[l];
     }
   }
   return stats;

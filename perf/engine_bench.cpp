@@ -104,9 +104,10 @@ int main(int argc, char** argv) {
     const ContactLaw law = mix(Material{}, Material{});
     std::printf("| pair kernel | ns per candidate pair | ns per contact | contacts |\n"
                 "|---|---|---|---|\n");
-    std::vector<double> rfx(n), rfz(n), rti(n), rtj(n), rratio(n);
-    std::vector<std::uint8_t> rt(n);
-    const PairResults res{rfx, rfz, rti, rtj, rratio, rt};
+    std::vector<std::uint32_t> start, slot_of;
+    pair_incidence(c.i, c.j, c.x.size(), start, slot_of);
+    std::vector<PairSlot> slots(2 * n);
+    const PairResults res{slots, slot_of};
     for (int mode = 0; mode < 3; ++mode) { // fused scalar, two-pass scalar, two-pass SIMD
       double best = 1e300;
       ContactStats st;
@@ -128,13 +129,11 @@ int main(int argc, char** argv) {
                   1e9 * best / double(st.contacts), (unsigned long long)st.contacts, n);
     }
     // The second pass: each particle sums its pairs' results.
-    std::vector<std::uint32_t> start, entry;
-    pair_incidence(c.i, c.j, c.x.size(), start, entry);
     double best = 1e300;
     for (int rep = 0; rep < 50; ++rep) {
       const PlanarForces f{c.fx, c.fz, c.t};
       const double t0 = now();
-      accumulate_pairs(start, entry, res, f, 0, c.x.size());
+      accumulate_pairs(start, slots, f, 0, c.x.size());
       best = std::min(best, now() - t0);
     }
     std::printf("| the particles' sums (accumulate_pairs), per pair | %.2f | | |\n",

@@ -62,17 +62,15 @@ bool same(const std::vector<double>& a, const std::vector<double>& b) {
 
 // The two passes: the contact law's results (by `law_pass`), then the particles' sums.
 template <class LawPass> ContactStats two_pass(Case& c, LawPass law_pass) {
-  const std::size_t n = c.i.size();
-  std::vector<double> fx(n), fz(n), ti(n), tj(n), ratio(n);
-  std::vector<std::uint8_t> touching(n);
-  const PairResults res{fx, fz, ti, tj, ratio, touching};
+  std::vector<std::uint32_t> start, slot_of;
+  pair_incidence(c.i, c.j, c.x.size(), start, slot_of);
+  std::vector<PairSlot> slots(2 * c.i.size(), PairSlot{1.0, 1.0, 1.0, 7}); // stale contents
+  const PairResults res{slots, slot_of};
   const PlanarState s{c.x, c.z, c.vx, c.vz, c.w, c.r, c.m};
   const PairListView list{c.i, c.j, c.sx, c.sz};
   const ContactStats st = law_pass(s, list, res);
-  std::vector<std::uint32_t> start, entry;
-  pair_incidence(c.i, c.j, c.x.size(), start, entry);
   // The forces start at zero (as after the engine's fill): accumulate_pairs sets the sums.
-  accumulate_pairs(start, entry, res, PlanarForces{c.fx, c.fz, c.t}, 0, c.x.size());
+  accumulate_pairs(start, slots, PlanarForces{c.fx, c.fz, c.t}, 0, c.x.size());
   return st;
 }
 
@@ -81,27 +79,12 @@ template <class Arch> ContactStats run_arch(const ContactLaw& law, Case& c, doub
     const std::size_t n = list.i.size();
     const std::size_t width = Arch::alignment() / sizeof(double);
     const std::size_t full = n - n % width;
-    const PairBatchArgs args{c.x.data(),
-                             c.z.data(),
-                             c.vx.data(),
-                             c.vz.data(),
-                             c.w.data(),
-                             c.r.data(),
-                             c.m.data(),
-                             c.i.data(),
-                             c.j.data(),
-                             c.sx.data(),
-                             c.sz.data(),
-                             res.fx.data(),
-                             res.fz.data(),
-                             res.ti.data(),
-                             res.tj.data(),
-                             res.ratio.data(),
-                             res.touching.data(),
-                             0,
-                             full,
-                             dt,
-                             upd};
+    PairBatchArgs args{};
+    args.x = c.x.data(), args.z = c.z.data(), args.vx = c.vx.data(), args.vz = c.vz.data();
+    args.w = c.w.data(), args.radius = c.r.data(), args.mass = c.m.data();
+    args.i = c.i.data(), args.j = c.j.data(), args.sx = c.sx.data(), args.sz = c.sz.data();
+    args.slots = res.slots.data(), args.slot_of = res.slot_of.data();
+    args.begin = 0, args.pairs = full, args.dt = dt, args.update_shear = upd;
     ContactStats st = PairKernel{}(Arch{}, law, args);
     merge(st, pair_results(law, s, list, res, full, n, dt, upd));
     return st;
