@@ -9,45 +9,70 @@
 
 namespace silo {
 
+namespace {
+// The contact law on candidate pair k: the one evaluation both pair kernels share. Updates
+// (or, apart, forgets) the pair's shear; the torques are those on i and on j.
+struct PairEval {
+  bool touching = false;
+  Vec2 force;
+  double ti = 0.0, tj = 0.0, ratio = 0.0; // ratio: delta / min(R_i, R_j)
+};
+inline PairEval evaluate_pair(const ContactLaw& law, const PlanarState& p, PairListView list,
+                              std::size_t k, double dt, bool update_shear) {
+  PairEval e;
+  const std::uint32_t i = list.i[k], j = list.j[k];
+  const Vec2 d{p.x[i] - p.x[j], p.z[i] - p.z[j]};
+  const double ri = p.radius[i], rj = p.radius[j];
+  const double radsum = ri + rj;
+  if (!in_contact(d.x, d.z, radsum)) {
+    if (!law.keep_shear_until_rebuild) {
+      list.sx[k] = 0.0; // the history is forgotten when the pair stops overlapping
+      list.sz[k] = 0.0;
+    }
+    return e;
+  }
+  const double r = std::sqrt(dot(d, d));
+  const double rinv = 1.0 / r;
+  const double delta = radsum - r;
+  const double r_star = ri * rj / (ri + rj);
+  const double mi = p.mass[i], mj = p.mass[j];
+  const double m_star = mi * mj / (mi + mj);
+  const double ci = ri - 0.5 * delta, cj = rj - 0.5 * delta;
+  const Vec2 v_rel{p.vx[i] - p.vx[j], p.vz[i] - p.vz[j]};
+  const double w_lever = ci * p.w[i] + cj * p.w[j];
+  Vec2 shear{list.sx[k], list.sz[k]};
+  const auto c = hertz_mindlin<Vec2, double>(law, r_star, m_star, d, rinv, delta, v_rel, w_lever,
+                                             shear, update_shear, dt);
+  list.sx[k] = shear.x;
+  list.sz[k] = shear.z;
+  e.touching = true;
+  e.force = c.force;
+  e.ti = -ci * c.n_cross_ft;
+  e.tj = -cj * c.n_cross_ft;
+  e.ratio = delta / std::fmin(ri, rj);
+  return e;
+}
+
+void count(ContactStats& stats, const PairEval& e) {
+  ++stats.contacts;
+  if (!(e.ratio <= stats.max_overlap_ratio)) stats.max_overlap_ratio = e.ratio;
+}
+} // namespace
+
 ContactStats pair_forces(const ContactLaw& law, const PlanarState& p, PairListView list,
                          const PlanarForces& f, double dt, bool update_shear) {
   ContactStats stats;
-  const std::size_t n = list.i.size();
-  for (std::size_t k = 0; k < n; ++k) {
+  for (std::size_t k = 0; k < list.i.size(); ++k) {
+    const PairEval e = evaluate_pair(law, p, list, k, dt, update_shear);
+    if (!e.touching) continue;
     const std::uint32_t i = list.i[k], j = list.j[k];
-    const Vec2 d{p.x[i] - p.x[j], p.z[i] - p.z[j]};
-    const double ri = p.radius[i], rj = p.radius[j];
-    const double radsum = ri + rj;
-    if (!in_contact(d.x, d.z, radsum)) {
-      if (!law.keep_shear_until_rebuild) {
-        list.sx[k] = 0.0; // the history is forgotten when the pair stops overlapping
-        list.sz[k] = 0.0;
-      }
-      continue;
-    }
-    const double r = std::sqrt(dot(d, d));
-    const double rinv = 1.0 / r;
-    const double delta = radsum - r;
-    const double r_star = ri * rj / (ri + rj);
-    const double mi = p.mass[i], mj = p.mass[j];
-    const double m_star = mi * mj / (mi + mj);
-    const double ci = ri - 0.5 * delta, cj = rj - 0.5 * delta;
-    const Vec2 v_rel{p.vx[i] - p.vx[j], p.vz[i] - p.vz[j]};
-    const double w_lever = ci * p.w[i] + cj * p.w[j];
-    Vec2 shear{list.sx[k], list.sz[k]};
-    const auto c = hertz_mindlin<Vec2, double>(law, r_star, m_star, d, rinv, delta, v_rel, w_lever,
-                                               shear, update_shear, dt);
-    list.sx[k] = shear.x;
-    list.sz[k] = shear.z;
-    f.fx[i] += c.force.x;
-    f.fz[i] += c.force.z;
-    f.fx[j] += -c.force.x;
-    f.fz[j] += -c.force.z;
-    f.t[i] += -ci * c.n_cross_ft;
-    f.t[j] += -cj * c.n_cross_ft;
-    ++stats.contacts;
-    const double ratio = delta / std::fmin(ri, rj);
-    if (!(ratio <= stats.max_overlap_ratio)) stats.max_overlap_ratio = ratio;
+    f.fx[i] += e.force.x;
+    f.fz[i] += e.force.z;
+    f.fx[j] += -e.force.x;
+    f.fz[j] += -e.force.z;
+    f.t[i] += e.ti;
+    f.t[j] += e.tj;
+    count(stats, e);
   }
   return stats;
 }
@@ -59,33 +84,14 @@ ContactStats pair_results(const ContactLaw& law, const PlanarState& p, PairListV
   for (std::size_t k = begin; k < end; ++k) {
     PairSlot& si = out.slots[out.slot_of[2 * k]];
     PairSlot& sj = out.slots[out.slot_of[2 * k + 1]];
-    const std::uint32_t i = list.i[k], j = list.j[k];
-    const Vec2 d{p.x[i] - p.x[j], p.z[i] - p.z[j]};
-    const double ri = p.radius[i], rj = p.radius[j];
-    const double radsum = ri + rj;
-    if (!in_contact(d.x, d.z, radsum)) {
-      if (!law.keep_shear_until_rebuild) list.sx[k] = 0.0, list.sz[k] = 0.0;
+    const PairEval e = evaluate_pair(law, p, list, k, dt, update_shear);
+    if (!e.touching) {
       si.touching = sj.touching = 0;
       continue;
     }
-    const double r = std::sqrt(dot(d, d));
-    const double rinv = 1.0 / r;
-    const double delta = radsum - r;
-    const double r_star = ri * rj / (ri + rj);
-    const double mi = p.mass[i], mj = p.mass[j];
-    const double m_star = mi * mj / (mi + mj);
-    const double ci = ri - 0.5 * delta, cj = rj - 0.5 * delta;
-    const Vec2 v_rel{p.vx[i] - p.vx[j], p.vz[i] - p.vz[j]};
-    const double w_lever = ci * p.w[i] + cj * p.w[j];
-    Vec2 shear{list.sx[k], list.sz[k]};
-    const auto c = hertz_mindlin<Vec2, double>(law, r_star, m_star, d, rinv, delta, v_rel, w_lever,
-                                               shear, update_shear, dt);
-    list.sx[k] = shear.x, list.sz[k] = shear.z;
-    si = {c.force.x, c.force.z, -ci * c.n_cross_ft, 1};
-    sj = {-c.force.x, -c.force.z, -cj * c.n_cross_ft, 1};
-    ++stats.contacts;
-    const double ratio = delta / std::fmin(ri, rj);
-    if (!(ratio <= stats.max_overlap_ratio)) stats.max_overlap_ratio = ratio;
+    si = {e.force.x, e.force.z, e.ti, 1};
+    sj = {-e.force.x, -e.force.z, e.tj, 1};
+    count(stats, e);
   }
   return stats;
 }
