@@ -356,11 +356,9 @@ void SiloRun::count_collisions() {
           std::binary_search(eng_teleported_.begin(), eng_teleported_.end(), ib))
         continue;
       const std::size_t i = world_.index_of(ia), j = world_.index_of(ib);
-      const double dx = p.x[j] - p.x[i], dz = p.z[j] - p.z[i];
-      const double dist = std::sqrt(dx * dx + dz * dz);
-      const double s = (p.radius[i] - 0.5 * (p.radius[i] + p.radius[j] - dist)) / dist;
-      const double cx = p.x[i] + s * dx, cz = p.z[i] + s * dz;
-      if (cx >= x0 && cx <= x1 && cz >= 0.0 && cz <= D) eng_collisions_.push_back(world_.time());
+      const Point c = contact_point(p.x[i], p.z[i], p.radius[i], p.x[j], p.z[j], p.radius[j]);
+      if (c.x >= x0 && c.x <= x1 && c.z >= 0.0 && c.z <= D)
+        eng_collisions_.push_back(world_.time());
     }
   }
   eng_started_ = true;

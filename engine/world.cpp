@@ -1,7 +1,5 @@
 #include "world.hpp"
 
-#include "pair_kernel_simd.hpp"
-
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -11,6 +9,7 @@
 #include "contact_kernels.hpp"
 #include "contact_test.hpp"
 #include "integrate.hpp"
+#include "pair_kernel_simd.hpp"
 #include "state_io.hpp"
 #include "wall_geometry.hpp"
 
@@ -49,6 +48,8 @@ std::vector<std::uint8_t> World::touching() const {
     if (in_contact(p_.x[i] - p_.x[j], p_.z[i] - p_.z[j], p_.radius[i] + p_.radius[j]))
       t[i] = t[j] = 1;
   }
+  // Every particle (not the near lists: a particle placed since the last rebuild is missing
+  // from them until the next force evaluation).
   for (const Wall& w : walls_)
     for (std::size_t i = 0; i < p_.size(); ++i)
       if (!t[i] && wall_touches(w, wall_contact(w, Vec2{p_.x[i], p_.z[i]}), p_.radius[i])) t[i] = 1;
@@ -101,12 +102,15 @@ void World::rebuild_neighbours() {
 
 void World::rebuild_wall_lists() {
   wall_near_.resize(walls_.size());
-  for (std::size_t w = 0; w < walls_.size(); ++w) {
-    std::span<double> ox;
-    for (std::size_t k = 0; k < tracked_.size(); ++k)
-      if (tracked_[k] == w) ox = wfx_[k];
-    wall_near_list(walls_[w], p_.state(), config_.skin, wall_near_[w], wsx_[w], wsz_[w], ox);
-  }
+  for (std::size_t w = 0; w < walls_.size(); ++w)
+    wall_near_list(walls_[w], p_.state(), config_.skin, wall_near_[w], wsx_[w], wsz_[w],
+                   tracked_force(w));
+}
+
+std::span<double> World::tracked_force(std::size_t w) {
+  for (std::size_t k = 0; k < tracked_.size(); ++k)
+    if (tracked_[k] == w) return wfx_[k];
+  return {};
 }
 
 StepFailure World::compute_forces(bool update_shear) {
@@ -157,17 +161,15 @@ StepFailure World::compute_forces(bool update_shear) {
     accumulate_pairs(incidence_start_, slots_, forces, b, e);
   });
   for (std::size_t w = 0; w < walls_.size(); ++w) {
-    std::span<double> ox;
-    for (std::size_t k = 0; k < tracked_.size(); ++k)
-      if (tracked_[k] == w) ox = wfx_[k];
+    const std::span<double> ox = tracked_force(w);
     const std::span<const std::uint32_t> near = wall_near_[w];
     const std::size_t wchunks = (near.size() + chunk - 1) / chunk;
     chunk_stats_.assign(std::max<std::size_t>(wchunks, 1), ContactStats{});
 #pragma omp parallel for schedule(static) if (wchunks > 1)
     for (std::size_t c = 0; c < wchunks; ++c) {
       const std::size_t b = c * chunk, e = std::min(near.size(), b + chunk);
-      chunk_stats_[c] = wall_forces_near(config_.wall_law, walls_[w], state, near.subspan(b, e - b),
-                                         wsx_[w], wsz_[w], forces, config_.dt, update_shear, ox);
+      chunk_stats_[c] = wall_forces(config_.wall_law, walls_[w], state, near.subspan(b, e - b),
+                                    wsx_[w], wsz_[w], forces, config_.dt, update_shear, ox);
     }
     for (std::size_t c = 0; c < wchunks; ++c) merge(stats, chunk_stats_[c]);
   }

@@ -86,7 +86,8 @@ public:
 
 private:
   void rebuild_neighbours();
-  void rebuild_wall_lists();      // the particles within reach of each wall
+  void rebuild_wall_lists();                         // the particles within reach of each wall
+  std::span<double> tracked_force(std::size_t wall); // wfx_ of a tracked wall, else empty
   void integrate(bool kick_only); // kick (and drift) every particle, in parallel chunks
   // Calls f(begin, end) on an even split of [0, n) over the threads (one range when n is
   // small): for loops whose every iteration is independent, so the split changes no bit.

@@ -131,16 +131,13 @@ void forget_separated(const PlanarState& p, PairListView list) {
   }
 }
 
-namespace {
-// One wall on the particles that each() visits (all of them, or a near list).
-template <class Each>
-ContactStats wall_pass(const ContactLaw& law, const Wall& wall, const PlanarState& p,
-                       std::span<double> sx, std::span<double> sz, const PlanarForces& f, double dt,
-                       bool update_shear, std::span<double> out_fx, std::span<double> out_fz,
-                       Each each) {
+ContactStats wall_forces(const ContactLaw& law, const Wall& wall, const PlanarState& p,
+                         std::span<const std::uint32_t> near, std::span<double> sx,
+                         std::span<double> sz, const PlanarForces& f, double dt, bool update_shear,
+                         std::span<double> out_fx, std::span<double> out_fz) {
   ContactStats stats;
   const bool out_x = !out_fx.empty(), out_z = !out_fz.empty();
-  each([&](std::size_t i) {
+  for (const std::size_t i : near) {
     const double ri = p.radius[i];
     const WallContact wc = wall_contact(wall, Vec2{p.x[i], p.z[i]});
     if (!wall_touches(wall, wc, ri)) {
@@ -148,14 +145,14 @@ ContactStats wall_pass(const ContactLaw& law, const Wall& wall, const PlanarStat
       sz[i] = 0.0;
       if (out_x) out_fx[i] = 0.0;
       if (out_z) out_fz[i] = 0.0;
-      return;
+      continue;
     }
     ++stats.contacts;
     if (!(wc.r > 0.0)) {
       // The centre reached or crossed the wall: no normal is defined. This is a numerical
       // failure (the engine stops on it), never a force.
       stats.max_overlap_ratio = std::numeric_limits<double>::infinity();
-      return;
+      continue;
     }
     const double rinv = 1.0 / wc.r;
     const double delta = ri - wc.r;
@@ -173,28 +170,8 @@ ContactStats wall_pass(const ContactLaw& law, const Wall& wall, const PlanarStat
     if (out_z) out_fz[i] = c.force.z;
     const double ratio = delta / ri;
     if (!(ratio <= stats.max_overlap_ratio)) stats.max_overlap_ratio = ratio;
-  });
+  }
   return stats;
-}
-} // namespace
-
-ContactStats wall_forces(const ContactLaw& law, const Wall& wall, const PlanarState& p,
-                         std::span<double> sx, std::span<double> sz, const PlanarForces& f,
-                         double dt, bool update_shear, std::span<double> out_fx,
-                         std::span<double> out_fz) {
-  return wall_pass(law, wall, p, sx, sz, f, dt, update_shear, out_fx, out_fz, [&](auto visit) {
-    for (std::size_t i = 0; i < p.x.size(); ++i) visit(i);
-  });
-}
-
-ContactStats wall_forces_near(const ContactLaw& law, const Wall& wall, const PlanarState& p,
-                              std::span<const std::uint32_t> near, std::span<double> sx,
-                              std::span<double> sz, const PlanarForces& f, double dt,
-                              bool update_shear, std::span<double> out_fx,
-                              std::span<double> out_fz) {
-  return wall_pass(law, wall, p, sx, sz, f, dt, update_shear, out_fx, out_fz, [&](auto visit) {
-    for (auto i : near) visit(i);
-  });
 }
 
 void wall_near_list(const Wall& wall, const PlanarState& p, double reach,

@@ -47,22 +47,14 @@ void accumulate_pairs(std::span<const std::uint32_t> start, std::span<const Pair
 // only matters with ContactLaw::keep_shear_until_rebuild).
 void forget_separated(const PlanarState& p, PairListView list);
 
-// Adds the forces of one wall on every particle; sx, sz are that wall's per-particle shear.
-// Each of out_fx, out_fz that is not empty receives that component of each particle's force
-// from this wall.
+// Adds the forces of one wall on the particles listed in near (memory indices; every other
+// particle must be out of the wall's reach: wall_near_list); sx, sz are that wall's
+// per-particle shear. Each of out_fx, out_fz that is not empty receives that component of each
+// listed particle's force from this wall.
 ContactStats wall_forces(const ContactLaw& law, const Wall& wall, const PlanarState& p,
-                         std::span<double> sx, std::span<double> sz, const PlanarForces& f,
-                         double dt, bool update_shear, std::span<double> out_fx = {},
-                         std::span<double> out_fz = {});
-
-// The same over the particles listed in near only (ascending memory indices); every other
-// particle must be out of reach of the wall (wall_near_list), so the results are those of
-// wall_forces() bit for bit.
-ContactStats wall_forces_near(const ContactLaw& law, const Wall& wall, const PlanarState& p,
-                              std::span<const std::uint32_t> near, std::span<double> sx,
-                              std::span<double> sz, const PlanarForces& f, double dt,
-                              bool update_shear, std::span<double> out_fx = {},
-                              std::span<double> out_fz = {});
+                         std::span<const std::uint32_t> near, std::span<double> sx,
+                         std::span<double> sz, const PlanarForces& f, double dt, bool update_shear,
+                         std::span<double> out_fx = {}, std::span<double> out_fz = {});
 
 // The particles within their radius plus reach of the wall (reach: the skin, since no
 // particle moves more than half of it between rebuilds); the others get zero shear and

@@ -101,7 +101,8 @@ Analysis::Analysis(const TrajectoryHeader& h, const AnalysisOptions& opt) : h_(h
   r_.x1 = 0.5 * (g.width + r_.window);
   r_.stride_steps = g.stride * std::max<std::uint64_t>(1, opt.subsample);
   r_.frame_dt = double(r_.stride_steps) * g.dt;
-  if (recording_index(h, "consecutive") == UINT32_MAX)
+  consecutive_ = recording_index(h, "consecutive");
+  if (consecutive_ == UINT32_MAX)
     throw ReplayError("the trajectory has no `consecutive` recording");
   teleported_.assign(h.radius.size(), 0);
   nlayer_ = std::max<std::size_t>(1, std::size_t(std::floor(r_.window_d)));
@@ -115,7 +116,6 @@ void Analysis::add(const Event& e) {
   t_end_ = std::max(t_end_, e.time);
   switch (e.kind) {
   case Event::Kind::outlet_opened:
-    open_time_ = e.time;
     break;
   case Event::Kind::exited:
     exit_times_.insert(exit_times_.end(), e.ids.size(), e.time);
@@ -142,13 +142,12 @@ void Analysis::add(const Event& e) {
 
 void Analysis::add(const Frame& f) {
   t_end_ = std::max(t_end_, f.time);
-  if (f.recording != recording_index(h_, "consecutive")) return;
+  if (f.recording != consecutive_) return;
   if (seen_++ % std::max<std::uint64_t>(1, opt_.subsample) != 0) return;
   const auto& g = r_.g;
   const double D = r_.window, x0 = r_.x0, x1 = r_.x1;
   const std::size_t n = f.size();
   if (t_first_ < 0) t_first_ = f.time;
-  t_last_ = f.time;
   const bool compared = prev_step_ != UINT64_MAX && f.step - prev_step_ == r_.stride_steps;
   if (prev_step_ != UINT64_MAX && !compared) ++r_.gaps;
   if (!compared) prev_keys_.clear(), prev_start_.clear(), prev_inwin_.clear();

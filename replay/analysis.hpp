@@ -129,7 +129,8 @@ private:
   std::vector<std::uint64_t> duration_counts_; // contacts ended, by frames in contact
   std::vector<double> exit_times_, onsets_, detections_, removals_;
   std::vector<double> avalanche_at_detection_;
-  double open_time_ = -1, t_first_ = -1, t_last_ = -1, t_end_ = 0;
+  double t_first_ = -1, t_end_ = 0;
+  std::uint32_t consecutive_ = 0; // the recording analysed
   // Profiles: per layer and x bin, sums.
   std::size_t nbin_ = 0, nlayer_ = 0;
   std::vector<double> p_n_, p_vz_, p_vx_, p_vx2_, p_vz2_, p_area_;

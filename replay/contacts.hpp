@@ -1,8 +1,6 @@
 #pragma once
 // The contact matrix of a recorded frame, from positions and radii with the engine's own
-// contact test (kernels/contact_test.hpp through the cell grid's scan at zero skin), and the
-// contact point of a pair as SPEC section 5 defines it.
-#include <cmath>
+// contact test (kernels/contact_test.hpp, which also defines a contact's point).
 #include <cstdint>
 #include <vector>
 
@@ -36,18 +34,6 @@ inline std::uint32_t key_lo(std::uint64_t k) {
 }
 inline std::uint32_t key_hi(std::uint64_t k) {
   return std::uint32_t(k & 0xffffffffu);
-}
-
-// The contact point of discs a (centre xa, za, radius ra) and b: on the line of centres at
-// distance ra - delta/2 from a, delta = ra + rb - |b - a| (symmetric in a and b).
-struct Point {
-  double x, z;
-};
-inline Point contact_point(double xa, double za, double ra, double xb, double zb, double rb) {
-  const double dx = xb - xa, dz = zb - za;
-  const double dist = std::sqrt(dx * dx + dz * dz);
-  const double s = dist > 0 ? (ra - 0.5 * (ra + rb - dist)) / dist : 0.0;
-  return {xa + s * dx, za + s * dz};
 }
 
 } // namespace silo

@@ -1,8 +1,10 @@
 #pragma once
 // Helpers shared by the tests: run a scene in memory, read committed reference tables.
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <sys/wait.h>
 #include <vector>
 
 #include "recorder.hpp"
@@ -44,6 +46,20 @@ inline std::vector<std::vector<double>> read_table(const std::string& path) {
     rows.push_back(row);
   }
   return rows;
+}
+
+// A whole file as text (empty if it cannot be read).
+inline std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// Runs a shell command; its exit code (-1 if it did not exit normally).
+inline int sh(const std::string& cmd) {
+  const int status = std::system(cmd.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
 // A scene given as TOML text (errors name it `name`).

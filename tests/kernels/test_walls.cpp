@@ -19,7 +19,9 @@ Vec2 wall_force(const Wall& wall, double x, double z, double* torque = nullptr) 
   std::vector<double> fx{0.0}, fz{0.0}, t{0.0}, sx{0.0}, sz{0.0};
   PlanarState s{px, pz, vx, vz, w, r, m};
   PlanarForces f{fx, fz, t};
-  wall_forces(mix(Material{}, Material{}), wall, s, sx, sz, f, 1e-5, true);
+  std::vector<std::uint32_t> near;
+  wall_near_list(wall, s, 1e-4, near, sx, sz);
+  wall_forces(mix(Material{}, Material{}), wall, s, near, sx, sz, f, 1e-5, true);
   if (torque) *torque = t[0];
   return {fx[0], fz[0]};
 }

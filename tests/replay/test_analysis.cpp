@@ -43,6 +43,19 @@ double strip(double r, double z0, double z1) {
   return above(z0) - above(z1);
 }
 
+// Two particles at the window's centre that touch for the first 3 frames of every P, F frames.
+std::vector<Frame> periodic_pair(const TrajectoryHeader& h, std::uint64_t P, std::uint64_t F) {
+  const double d = 1e-3, xc = 25 * d, zc = 3 * d;
+  std::vector<Frame> frames;
+  for (std::uint64_t s = 0; s < F; ++s) {
+    Frame f = empty_frame(2, s, h.dt);
+    const double sep = (s % P) < 3 ? 0.999 * d : 1.5 * d;
+    f.x = {xc - sep / 2, xc + sep / 2}, f.z = {zc, zc};
+    frames.push_back(f);
+  }
+  return frames;
+}
+
 } // namespace
 
 TEST_CASE("replay: a disc clipped by a rectangle, exactly", "[replay][geometry]") {
@@ -120,8 +133,6 @@ TEST_CASE("replay: a static hexagonal packing has phi = pi / (2 sqrt 3), clipped
   CHECK(r1.phi.mean == Approx(expect).epsilon(1e-12));
   CHECK(r1.phi.stderr_ == Approx(0.0).margin(1e-15)); // static: no fluctuation
   CHECK(r1.collisions == 0); // touching exactly is not in contact (strict test), and static
-  // The bulk: away from the window's top and bottom the fraction tends to the lattice value.
-  CHECK(std::fabs(expect - phi_hex) < 0.05);
 }
 
 TEST_CASE("replay: two particles colliding periodically give the known Gamma and time lags",
@@ -130,14 +141,7 @@ TEST_CASE("replay: two particles colliding periodically give the known Gamma and
   // window's centre. Frame 0 is in contact but has no previous frame: not a collision.
   const std::uint64_t P = 20, F = 2000;
   auto h = silo_header(2);
-  const double d = 1e-3, xc = 25 * d, zc = 3 * d;
-  std::vector<Frame> frames;
-  for (std::uint64_t s = 0; s < F; ++s) {
-    Frame f = empty_frame(2, s, h.dt);
-    const double sep = (s % P) < 3 ? 0.999 * d : 1.5 * d;
-    f.x = {xc - sep / 2, xc + sep / 2}, f.z = {zc, zc};
-    frames.push_back(f);
-  }
+  const std::vector<Frame> frames = periodic_pair(h, P, F);
   fs::create_directories(dir);
   const auto r = analyse_file(write_trajectory((dir / "pair.bin").string(), h, frames));
   const double fdt = h.dt;
@@ -161,14 +165,7 @@ TEST_CASE("replay: a clogged interval is left out of the collision count", "[rep
   // next exit at 0.008 s: collisions in [0.005, 0.006) do not count.
   const std::uint64_t P = 20, F = 2000;
   auto h = silo_header(2);
-  const double d = 1e-3, xc = 25 * d, zc = 3 * d;
-  std::vector<Frame> frames;
-  for (std::uint64_t s = 0; s < F; ++s) {
-    Frame f = empty_frame(2, s, h.dt);
-    const double sep = (s % P) < 3 ? 0.999 * d : 1.5 * d;
-    f.x = {xc - sep / 2, xc + sep / 2}, f.z = {zc, zc};
-    frames.push_back(f);
-  }
+  const std::vector<Frame> frames = periodic_pair(h, P, F);
   auto ev = [&](Event::Kind k, std::uint64_t step, double value) {
     Event e;
     e.kind = k, e.step = step, e.time = double(step) * h.dt, e.value = value;
@@ -307,8 +304,11 @@ TEST_CASE("replay: Gaussian velocities give a Gaussian PDF and moments", "[repla
   }
   INFO("chi2 " << chi2 << " over " << dof << " bins");
   CHECK(chi2 < dof + 3 * std::sqrt(2.0 * dof));
-  // The temperature is (var vx + var vz) / 2 about each frame's mean: (n-1)/n of 0.01.
-  CHECK(r.temperature.mean == Approx(0.01 * 49.0 / 50.0).epsilon(3 * 0.0045));
+  // The temperature is (var vx + var vz) / 2 about each frame's mean: (n-1)/n of 0.01. Each
+  // variance of 50 normal samples is uncertain by sqrt(2/49) of itself; the mean of 2 x 2000
+  // of them by that over sqrt(4000): 3 of those.
+  CHECK(r.temperature.mean ==
+        Approx(0.01 * 49.0 / 50.0).epsilon(3 * std::sqrt(2.0 / 49.0) / std::sqrt(4000.0)));
 }
 
 TEST_CASE("replay: fits recover known parameters within 3 standard errors", "[replay][fit]") {

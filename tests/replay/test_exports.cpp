@@ -14,22 +14,16 @@
 
 #include "trajectory.hpp"
 
+#include "support.hpp"
+
 namespace fs = std::filesystem;
+
+using silo::test::sh;
+using silo::test::slurp;
 
 namespace {
 
 const fs::path dir = fs::temp_directory_path() / "silo_exports";
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-int sh(const std::string& cmd) {
-  return WEXITSTATUS(std::system(cmd.c_str()));
-}
 
 // A small silo run, once per test process (each test case runs in its own process under
 // ctest, possibly in parallel: each gets its own folder).

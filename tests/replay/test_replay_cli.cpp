@@ -11,23 +11,16 @@
 #include <sstream>
 #include <sys/wait.h>
 
+#include "support.hpp"
+
 namespace fs = std::filesystem;
+
+using silo::test::sh;
+using silo::test::slurp;
 
 namespace {
 
 const fs::path dir = fs::temp_directory_path() / "silo_replay_cli";
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-int sh(const std::string& cmd) {
-  const int status = std::system(cmd.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
 
 // A 20 d x 40 d silo of 400 particles, lossless, stride 1, with the engine's collision count.
 fs::path run_silo(const std::string& name, double outlet, int frames, int seed = 1) {
