@@ -18,6 +18,7 @@
 #include "pair_kernel_simd.hpp"
 #include "recorder.hpp"
 #include "rng.hpp"
+#include "stability.hpp"
 #include "state_io.hpp"
 #include "trajectory.hpp"
 
@@ -69,7 +70,8 @@ constexpr char state_magic[8] = {'S', 'I', 'L', 'O', 'C', 'K', 'P', '1'};
 class SiloRun {
 public:
   SiloRun(const Scene& scene, const SiloOptions& opt)
-      : s_(scene), q_(scene.silo), opt_(opt), world_(make_silo_world(scene)), rng_(q_.seed) {
+      : s_(scene), q_(scene.silo), opt_(opt), world_(make_silo_world(scene)), rng_(q_.seed),
+        checks_(scene, assess(scene, fastest_speed(scene))) {
     d_ = q_.diameter;
     width_ = q_.width_d * d_;
     height_ = q_.height_d * d_;
@@ -134,7 +136,24 @@ private:
     Event e;
     e.kind = kind, e.step = world_.step_count(), e.time = world_.time(), e.value = value;
     e.ids = std::move(ids);
-    traj_->write(e);
+    out_->write(e);
+  }
+  // The bounds follow the highest insertion: a particle dropped from higher hits harder.
+  void inserted_at(double z) {
+    if (z <= top_) return;
+    top_ = z;
+    checks_.set_stability(assess(s_, fastest_speed(s_, top_)));
+    if (!(s_.max_overlap_ratio > 0.0))
+      world_.set_max_overlap_ratio(checks_.stability().overlap_limit);
+  }
+  // The energy balance; on success the records held since the last check are written.
+  bool checked() {
+    if (auto what = checks_.check(world_); !what.empty()) {
+      failure_ = what;
+      return false;
+    }
+    out_->release();
+    return true;
   }
   void enter(Phase p);
   void save_state(const std::string& path);
@@ -165,6 +184,9 @@ private:
   std::uint32_t eng_clog_open_ = 0;
   bool eng_started_ = false;
   std::unique_ptr<TrajectoryWriter> traj_;
+  std::unique_ptr<CheckedWriter> out_; // records wait there for the next passed check
+  RunChecks checks_;
+  double top_ = 0.0; // the highest insertion so far (m)
   std::FILE* log_ = nullptr;
   std::string failure_, report_;
   std::chrono::steady_clock::time_point phase_t0_, last_progress_;
@@ -219,6 +241,7 @@ void SiloRun::insert_batch() {
     placed.push_back(pos);
     radii.push_back(r);
     world_.add_particle(id, pos, insert_velocity(), 0.0, r, sphere_mass(r, s_.material.density));
+    inserted_at(pos.z);
   }
   ++st_.batch;
   // Let the batch fall onto the pile: free-fall time from the top of the band, plus 50 ms.
@@ -263,6 +286,7 @@ void SiloRun::reinsert(std::size_t i, double z_top, std::vector<std::uint32_t>& 
     if (tries % 100 == 0) z += d_;
   }
   world_.place(i, pos, insert_velocity(), 0.0);
+  inserted_at(pos.z);
   const std::uint32_t id = world_.particles().id[i];
   exited_[id] = 0;
   ids.push_back(id);
@@ -327,7 +351,7 @@ void SiloRun::record(std::uint32_t recording) {
     f = capture(world_);
   f.recording = recording;
   if (recording == 0 && q_.count_collisions) count_collisions();
-  traj_->write(f);
+  out_->write(f);
   ++st_.frames[recording];
   st_.record_wall[recording] +=
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -504,7 +528,10 @@ void SiloRun::after_step() {
     break;
   case settle:
     if (world_.kinetic_energy() <= q_.settle_energy) {
-      if (!opt_.save_packing.empty()) save_state(opt_.save_packing);
+      if (!opt_.save_packing.empty()) {
+        if (!checked()) break;
+        save_state(opt_.save_packing);
+      }
       open_outlet();
       enter(warmup);
       if (q_.warmup_steps == 0) enter(record_consecutive);
@@ -515,7 +542,9 @@ void SiloRun::after_step() {
                     "%.3g J after protocol.max_settle_steps = %llu steps",
                     world_.kinetic_energy(), q_.settle_energy,
                     (unsigned long long)q_.max_settle_steps);
-      failure_ = buf;
+      // A pile that keeps jittering at a large time step is the integrator heating it
+      // (docs/speed-vs-accuracy.md, "Where each method fails").
+      failure_ = checks_.explain(buf);
     }
     break;
   case warmup:
@@ -553,6 +582,7 @@ void SiloRun::after_step() {
 }
 
 void SiloRun::save_state(const std::string& path) {
+  out_->release(); // callers check first
   traj_->sync();
   std::fflush(log_);
   const std::string tmp = path + ".tmp";
@@ -655,6 +685,7 @@ void SiloRun::load_state(const std::string& path, bool packing) {
       janssen_left_ = jl, janssen_right_ = jr, record_exit_times_ = times;
       traj_ = std::make_unique<TrajectoryWriter>((fs::path(s_.out_dir) / "traj.bin").string(),
                                                  offsets[0], pending);
+      out_ = std::make_unique<CheckedWriter>(*traj_);
       radii_ = radii;
       eng_touching_ = e_touching, eng_teleported_ = e_teleported, eng_collisions_ = e_coll;
       eng_clogged_ = e_clogged, eng_clog_open_ = eng_flags[0], eng_started_ = eng_flags[1] != 0;
@@ -741,6 +772,15 @@ void SiloRun::write_summary(double wall) {
     std::fprintf(f, "  \"engine_collisions\": {\"window_new_contacts\": %llu, \"all\": %zu},\n",
                  (unsigned long long)flowing_new, eng_collisions_.size());
   }
+  {
+    const Stability& b = checks_.stability();
+    std::fprintf(f,
+                 "  \"checks\": {\"v_max\": %.4g, \"overlap_limit\": %.4g, \"hertz_time\": %.4g, "
+                 "\"rayleigh_time\": %.4g, \"dt_safe\": %.4g, \"dt_refuse\": %.4g, "
+                 "\"energy_margin\": %.4g, \"energy_worst\": %.4g},\n",
+                 b.v_max, world_.config().max_overlap_ratio, b.t_hertz, b.t_rayleigh, b.dt_safe,
+                 b.dt_refuse, s_.energy_margin, checks_.worst());
+  }
   std::fprintf(f, "  \"exits\": %llu,\n  \"reinserted\": %llu,\n  \"clog_unresolved\": %s,\n",
                (unsigned long long)st_.exits, (unsigned long long)st_.reinserted,
                st_.unresolved ? "true" : "false");
@@ -789,6 +829,7 @@ RunResult SiloRun::run() {
   const auto t0 = std::chrono::steady_clock::now();
   phase_t0_ = last_progress_ = t0;
   RunResult res;
+  res.warnings = check_time_step(s_, checks_.stability()); // throws when refused
   fs::create_directories(s_.out_dir);
   const std::string traj_path = (fs::path(s_.out_dir) / "traj.bin").string();
   const std::string log_path = (fs::path(s_.out_dir) / "log.csv").string();
@@ -814,6 +855,7 @@ RunResult SiloRun::run() {
     h.recordings = {{"consecutive", s_.consecutive_forces}, {"averages", true}};
     h.precision = storage_precision(s_, d_);
     traj_ = std::make_unique<TrajectoryWriter>(traj_path, h);
+    out_ = std::make_unique<CheckedWriter>(*traj_);
     log_ = std::fopen(log_path.c_str(), "w");
     if (log_)
       std::fprintf(log_, "step,time,phase,kinetic_energy,contacts,max_overlap,exits,clogs,"
@@ -823,44 +865,62 @@ RunResult SiloRun::run() {
   auto finish = [&](int code, std::string msg) {
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (code == exit_numerical_failure)
+      out_->drop(); // after the last check that passed
+    else
+      out_->release();
     if (code == exit_ok) write_summary(wall);
     traj_->close();
     std::fclose(log_);
     res.exit_code = code;
     res.message = std::move(msg);
     res.steps = world_.step_count();
-    res.frames = st_.frames[0] + st_.frames[1];
+    res.frames = out_->frames();
+    res.energy_worst = checks_.worst();
     res.wall_seconds = wall;
     res.report = report_;
     return res;
   };
   if (!resume) {
     if (opt_.from_packing.empty()) {
-      if (auto f = world_.setup_forces(); f.failed) return finish(exit_numerical_failure, f.what);
+      if (auto f = world_.setup_forces(); f.failed)
+        return finish(exit_numerical_failure, checks_.explain(f.what));
       insert_batch();
     }
     log_line();
   }
+  {
+    double z = 0.0;
+    for (double v : world_.particles().z) z = std::max(z, v);
+    inserted_at(z); // a packing or checkpoint: as high as its highest particle
+  }
+  checks_.start(world_);
   const std::string ckpt = (fs::path(s_.out_dir) / "checkpoint.bin").string();
   while (st_.phase != done) {
     const bool interrupted =
         (opt_.stop && opt_.stop->load()) ||
         (opt_.interrupt_at_step && world_.step_count() == opt_.interrupt_at_step);
     if (interrupted) {
+      if (!checked()) return finish(exit_numerical_failure, failure_);
       save_state(ckpt);
       return finish(exit_interrupted, "interrupted: checkpoint written to " + ckpt +
                                           "; continue with silo_run --resume " + s_.out_dir);
     }
     if (s_.sort_every && world_.step_count() % s_.sort_every == 0) world_.sort_by_cells();
-    if (auto f = world_.step(); f.failed) return finish(exit_numerical_failure, f.what);
+    if (auto f = world_.step(); f.failed)
+      return finish(exit_numerical_failure, checks_.explain(f.what));
     after_step();
     if (!failure_.empty()) return finish(exit_numerical_failure, failure_);
+    const bool checkpoint =
+        opt_.checkpoint_every && world_.step_count() % opt_.checkpoint_every == 0;
+    if ((checks_.due(world_) || checkpoint || st_.phase == done || st_.unresolved) && !checked())
+      return finish(exit_numerical_failure, failure_);
     if (st_.unresolved) {
       enter(done);
       return finish(exit_ok, "stopped: the clog could not be cleared after " +
                                  std::to_string(q_.arch_max_layers) + " arch removals");
     }
-    if (opt_.checkpoint_every && world_.step_count() % opt_.checkpoint_every == 0) save_state(ckpt);
+    if (checkpoint) save_state(ckpt);
   }
   return finish(exit_ok, "");
 }

@@ -35,4 +35,26 @@ Precision storage_precision(const Scene& s, double diameter) {
   return q;
 }
 
+void CheckedWriter::release() {
+  for (auto& r : held_) {
+    if (auto* f = std::get_if<Frame>(&r)) {
+      out_.write(*f);
+      ++frames_;
+    } else {
+      out_.write(std::get<Event>(r));
+    }
+  }
+  held_.clear();
+}
+
+std::string RunChecks::check(const World& w) {
+  const std::string what = balance_.check(w.energy(), w.external_work(), w.step_count());
+  return what.empty() ? what : explain(what);
+}
+
+std::string RunChecks::explain(const std::string& what) const {
+  const std::string advice = failure_advice(stability_, dt_);
+  return advice.empty() ? what : what + "; " + advice;
+}
+
 } // namespace silo

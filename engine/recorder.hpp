@@ -1,7 +1,9 @@
 #pragma once
-#include <algorithm>
 // Turns the world's state into trajectory frames (particles in stable-id order, so a frame
-// does not depend on the memory order) and writes them.
+// does not depend on the memory order) and writes them once the run's checks pass.
+#include <algorithm>
+#include <variant>
+
 #include "scene.hpp"
 #include "trajectory.hpp"
 #include "world.hpp"
@@ -16,6 +18,48 @@ template <class Keep> void capture_if(const World& world, Keep keep, bool forces
 
 // How a scene's trajectory is stored (its quanta, or lossless).
 Precision storage_precision(const Scene& scene, double diameter);
+
+// Records wait here until the run's next check passes (release); a failure drops them, so
+// that the trajectory ends at the last state that passed every check.
+class CheckedWriter {
+public:
+  explicit CheckedWriter(TrajectoryWriter& out) : out_(out) {}
+  void write(const Frame& f) { held_.emplace_back(f); }
+  void write(const Event& e) { held_.emplace_back(e); }
+  void release();
+  void drop() { held_.clear(); }
+  std::uint64_t frames() const { return frames_; } // frames released so far
+  TrajectoryWriter& out() { return out_; }
+
+private:
+  TrajectoryWriter& out_;
+  std::vector<std::variant<Frame, Event>> held_;
+  std::uint64_t frames_ = 0;
+};
+
+// The run-time checks beyond those of every step (non-finite state, overlaps): the energy
+// balance every checks.energy_every_steps steps, with the failure message's advice.
+class RunChecks {
+public:
+  RunChecks(const Scene& scene, const Stability& stability)
+      : balance_(scene.energy_margin), every_(scene.energy_every_steps), dt_(scene.dt),
+        stability_(stability) {}
+  void start(const World& w) { balance_.reset(w.energy(), w.external_work(), w.step_count()); }
+  bool due(const World& w) const { return w.step_count() % every_ == 0; }
+  // The energy balance now: empty, or the failure with its advice.
+  std::string check(const World& w);
+  // A step's failure with the advice appended.
+  std::string explain(const std::string& what) const;
+  void set_stability(const Stability& s) { stability_ = s; }
+  const Stability& stability() const { return stability_; }
+  double worst() const { return balance_.worst(); }
+
+private:
+  EnergyBalance balance_;
+  std::uint64_t every_;
+  double dt_;
+  Stability stability_;
+};
 
 } // namespace silo
 

@@ -3,6 +3,7 @@
 #include <chrono>
 
 #include "recorder.hpp"
+#include "stability.hpp"
 
 namespace silo {
 
@@ -25,13 +26,16 @@ World make_world(const Scene& s) {
   c.skin = s.resolved_skin();
   c.rebuild_every_step = s.rebuild_every_step;
   c.simd = s.simd;
-  c.max_overlap_ratio = s.max_overlap_ratio;
+  c.max_overlap_ratio =
+      s.max_overlap_ratio > 0.0 ? s.max_overlap_ratio : assess(s, fastest_speed(s)).overlap_limit;
   return World(std::move(p), s.walls, c);
 }
 
 RunResult run_scene(const Scene& scene, const RunHooks& hooks) {
   const auto t0 = std::chrono::steady_clock::now();
   RunResult res;
+  const Stability stability = assess(scene, fastest_speed(scene));
+  res.warnings = check_time_step(scene, stability); // throws when refused
   World world = make_world(scene);
   TrajectoryHeader h;
   h.model = scene.model;
@@ -45,27 +49,40 @@ RunResult run_scene(const Scene& scene, const RunHooks& hooks) {
     dmax = std::max(dmax, p.diameter);
   }
   h.precision = storage_precision(scene, dmax);
-  TrajectoryWriter out(scene.trajectory, h);
+  TrajectoryWriter file(scene.trajectory, h);
+  CheckedWriter out(file);
+  RunChecks checks(scene, stability);
   auto finish = [&](int code, std::string msg) {
-    out.close();
+    if (code == exit_numerical_failure)
+      out.drop();
+    else
+      out.release();
+    file.close();
     res.exit_code = code;
     res.message = std::move(msg);
     res.steps = world.step_count();
+    res.frames = out.frames();
+    res.energy_worst = checks.worst();
     res.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return res;
   };
-  if (auto f = world.setup_forces(); f.failed) return finish(exit_numerical_failure, f.what);
+  if (auto f = world.setup_forces(); f.failed)
+    return finish(exit_numerical_failure, checks.explain(f.what));
+  checks.start(world);
   out.write(capture(world));
-  ++res.frames;
+  out.release();
   for (std::uint64_t k = 1; k <= scene.steps; ++k) {
     if (hooks.stop && hooks.stop->load())
       return finish(exit_interrupted, "interrupted by a signal");
     if (hooks.before_step) hooks.before_step(world);
     if (scene.sort_every && k % scene.sort_every == 0) world.sort_by_cells();
-    if (auto f = world.step(); f.failed) return finish(exit_numerical_failure, f.what);
-    if (k % scene.every_steps == 0) {
-      out.write(capture(world));
-      ++res.frames;
+    if (auto f = world.step(); f.failed)
+      return finish(exit_numerical_failure, checks.explain(f.what));
+    if (k % scene.every_steps == 0) out.write(capture(world));
+    if (checks.due(world) || k == scene.steps) {
+      if (auto what = checks.check(world); !what.empty())
+        return finish(exit_numerical_failure, what);
+      out.release();
     }
   }
   return finish(exit_ok, "");

@@ -3,6 +3,7 @@
 #include <atomic>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "scene.hpp"
 #include "world.hpp"
@@ -18,6 +19,8 @@ enum ExitCode : int {
   exit_interrupted = 4,
 };
 
+// The world of an explicit scene; its overlap limit is the scene's, or derived from the
+// scene's fastest impact (engine/stability.hpp) when the scene leaves it to "auto".
 World make_world(const Scene& scene);
 
 struct RunResult {
@@ -26,7 +29,9 @@ struct RunResult {
   std::uint64_t steps = 0;  // steps completed
   std::uint64_t frames = 0; // frames written
   double wall_seconds = 0.0;
-  std::string report; // a short human summary (silo runs)
+  std::string report;                // a short human summary (silo runs)
+  std::vector<std::string> warnings; // start-up warnings (the time step)
+  double energy_worst = 0.0; // largest energy rise seen, in units of the balance's allowance
 };
 
 struct RunHooks {
@@ -37,7 +42,8 @@ struct RunHooks {
 };
 
 // Runs the scene and writes its trajectory to scene.trajectory. Frames already written stay
-// readable whatever happens later in the run.
+// readable whatever happens later in the run; on a numerical failure the trajectory ends at
+// the last frame that passed every check. Throws SceneError when the time step is refused.
 RunResult run_scene(const Scene& scene, const RunHooks& hooks = {});
 
 } // namespace silo

@@ -298,11 +298,25 @@ Scene parse_scene(const std::string& text, const std::string& name) {
     s.simd = p.boolean(*kt, "kernels", "simd", s.simd);
   }
   if (auto* ck = p.table(root, "", "checks")) {
-    p.keys(*ck, "checks", {"initial_overlap_max", "max_overlap"});
+    p.keys(
+        *ck, "checks",
+        {"initial_overlap_max", "max_overlap", "energy_margin", "energy_every_steps", "force_dt"});
     s.initial_overlap_max = p.number(*ck, "checks", "initial_overlap_max", s.initial_overlap_max,
                                      Range{0.0, 0.5, true, true});
-    s.max_overlap_ratio =
-        p.number(*ck, "checks", "max_overlap", s.max_overlap_ratio, Range{0.0, 1.0, false, true});
+    const toml::node* mo = ck->get("max_overlap");
+    if (mo && mo->is_string()) {
+      if (mo->value<std::string>().value() != "auto")
+        p.fail(mo, "checks.max_overlap", Parser::text(*mo),
+               "must be \"auto\" or a number in (0, 1]");
+      s.max_overlap_ratio = 0.0;
+    } else {
+      s.max_overlap_ratio =
+          p.number(*ck, "checks", "max_overlap", s.max_overlap_ratio, Range{0.0, 1.0, false, true});
+    }
+    s.energy_margin =
+        p.number(*ck, "checks", "energy_margin", s.energy_margin, Range{0.0, 10.0, false, true});
+    s.energy_every_steps = p.count(*ck, "checks", "energy_every_steps", s.energy_every_steps, 1);
+    s.force_dt = p.boolean(*ck, "checks", "force_dt", s.force_dt);
   }
   if (const toml::node* n = root.get("particles")) {
     const toml::array* a = n->as_array();
@@ -490,7 +504,9 @@ std::string Scene::resolved_toml() const {
     << "\nsort_every = " << sort_every << "\n";
   o << "[kernels]\nsimd = " << (simd ? "true" : "false") << "\n";
   o << "[checks]\ninitial_overlap_max = " << fmt(initial_overlap_max)
-    << "\nmax_overlap = " << fmt(max_overlap_ratio) << "\n";
+    << "\nmax_overlap = " << (max_overlap_ratio > 0 ? fmt(max_overlap_ratio) : "\"auto\"")
+    << "\nenergy_margin = " << fmt(energy_margin) << "\nenergy_every_steps = " << energy_every_steps
+    << "\nforce_dt = " << (force_dt ? "true" : "false") << "\n";
   if (is_silo) {
     const SiloSpec& q = silo;
     o << "[silo]\ndiameter = " << fmt(q.diameter) << "\npolydispersity = " << fmt(q.polydispersity)

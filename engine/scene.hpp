@@ -87,7 +87,12 @@ struct Scene {
   bool simd = true;                  // the SIMD pair kernel (false: the scalar one; same bits)
   std::uint64_t sort_every = 1000;   // steps between reorderings along the cell grid; 0: never
   double initial_overlap_max = 0.01; // largest initial overlap, fraction of the smaller radius
-  double max_overlap_ratio = 0.5;    // overlap / radius that stops a run as a numerical failure
+  // overlap / radius that stops a run as a numerical failure; 0: derived from the scene's
+  // fastest impact and its weight (engine/stability.hpp)
+  double max_overlap_ratio = 0.0;
+  double energy_margin = 0.05; // energy-balance allowance, of the kinetic + elastic energy
+  std::uint64_t energy_every_steps = 500; // steps between energy-balance checks
+  bool force_dt = false;                  // run a time step above the refusal bound anyway
   std::vector<ParticleSpec> particles;
   std::vector<Wall> walls;
   bool is_silo = false; // a [silo] scene: particles and walls come from the protocol

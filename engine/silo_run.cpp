@@ -13,6 +13,7 @@
 
 #include "protocol.hpp"
 #include "run.hpp"
+#include "stability.hpp"
 #include "trajectory.hpp"
 
 namespace {
@@ -64,6 +65,10 @@ int main(int argc, char** argv) {
                  "testing: act as if SIGINT arrived at this step")
       ->group("");
   app.add_flag("--quiet", quiet, "no progress lines");
+  bool force_dt = false;
+  app.add_flag("--force-dt", force_dt,
+               "run a time step above the refusal bound anyway (checks.force_dt); the run-time "
+               "checks still stop it when it fails");
   int threads = 0;
   app.add_option("--threads", threads,
                  "threads for the engine's loops (default: OMP_NUM_THREADS, else every core); "
@@ -105,12 +110,17 @@ int main(int argc, char** argv) {
       if (!(*dt > 0.0)) throw silo::SceneError("--dt = " + std::to_string(*dt) + ": must be > 0");
       scene.dt = *dt;
     }
+    if (force_dt) scene.force_dt = true;
     if (every) {
       if (*every < 1) throw silo::SceneError("--every = 0: must be an integer >= 1");
       scene.every_steps = *every;
     }
     if (out) (scene.is_silo ? scene.out_dir : scene.trajectory) = *out;
     silo::validate(scene);
+    // The time step against the scene's fastest impact: refused (exit 2) or warned about.
+    for (const auto& w :
+         silo::check_time_step(scene, silo::assess(scene, silo::fastest_speed(scene))))
+      std::fprintf(stderr, "silo_run: warning: %s\n", w.c_str());
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
     if (scene.is_silo) {

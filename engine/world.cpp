@@ -40,6 +40,31 @@ double World::kinetic_energy() const {
   return e;
 }
 
+double World::particle_energy(std::size_t i) const {
+  const double m = p_.mass[i], r = p_.radius[i];
+  return 0.5 * m * (p_.vx[i] * p_.vx[i] + p_.vz[i] * p_.vz[i]) +
+         0.5 * 0.4 * m * r * r * p_.w[i] * p_.w[i] -
+         m * (config_.gravity.x * p_.x[i] + config_.gravity.z * p_.z[i]);
+}
+
+double World::elastic_energy(std::size_t only) const {
+  auto& self = const_cast<World&>(*this); // the views are mutable; nothing is written
+  const auto state = self.p_.state();
+  double e = pair_elastic_energy(config_.pair_law, state, self.pairs_.view(), only);
+  for (std::size_t w = 0; w < walls_.size(); ++w)
+    e += wall_elastic_energy(config_.wall_law, walls_[w], state, wsx_[w], wsz_[w], only);
+  return e;
+}
+
+Energy World::energy() const {
+  Energy e;
+  e.kinetic = kinetic_energy();
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    e.gravitational -= p_.mass[i] * (config_.gravity.x * p_.x[i] + config_.gravity.z * p_.z[i]);
+  e.elastic = elastic_energy();
+  return e;
+}
+
 std::vector<std::uint8_t> World::touching() const {
   std::vector<std::uint8_t> t(p_.size(), 0);
   const auto pi = pairs_.first(), pj = pairs_.second();
@@ -178,9 +203,9 @@ StepFailure World::compute_forces(bool update_shear) {
   if (!(max_overlap_ <= config_.max_overlap_ratio)) {
     char buf[300];
     std::snprintf(buf, sizeof buf,
-                  "overlap of %.3g radii at step %llu exceeds the limit of %.3g radii: the time "
-                  "step is too large for the impact speeds in this scene, or particles passed "
-                  "through a wall",
+                  "overlap of %.3g radii at step %llu exceeds %.3g radii, the deepest that the "
+                  "fastest impact or the whole weight can press in this scene: particles passed "
+                  "into each other or through a wall",
                   max_overlap_, (unsigned long long)step_, config_.max_overlap_ratio);
     return {true, buf};
   }
@@ -242,6 +267,7 @@ void World::permute(std::span<const std::uint32_t> order) {
 std::size_t World::add_particle(std::uint32_t id, Vec2 x, Vec2 v, double w, double radius,
                                 double mass) {
   p_.add(id, x.x, x.z, v.x, v.z, w, radius, mass);
+  external_work_ += particle_energy(p_.size() - 1); // placed apart from every other
   for (auto& s : wsx_) s.push_back(0.0);
   for (auto& s : wsz_) s.push_back(0.0);
   for (auto& s : wfx_) s.push_back(0.0);
@@ -253,7 +279,11 @@ std::size_t World::add_particle(std::uint32_t id, Vec2 x, Vec2 v, double w, doub
 }
 
 void World::place(std::size_t i, Vec2 x, Vec2 v, double w) {
+  // The energy it takes along (its contacts' springs included) and brings to a place where
+  // it touches nothing.
+  external_work_ -= particle_energy(i) + elastic_energy(i);
   p_.x[i] = x.x, p_.z[i] = x.z, p_.vx[i] = v.x, p_.vz[i] = v.z, p_.w[i] = w;
+  external_work_ += particle_energy(i);
   for (std::size_t k = 0; k < walls_.size(); ++k) wsx_[k][i] = 0.0, wsz_[k][i] = 0.0;
   // Its pair histories go with the forced rebuild: old partners leave the candidate list or,
   // no longer overlapping, are zeroed by forget_separated.
@@ -261,9 +291,14 @@ void World::place(std::size_t i, Vec2 x, Vec2 v, double w) {
 }
 
 void World::set_walls(std::vector<Wall> walls) {
+  const auto state = p_.state();
+  for (std::size_t w = 0; w < walls_.size(); ++w)
+    external_work_ -= wall_elastic_energy(config_.wall_law, walls_[w], state, wsx_[w], wsz_[w]);
   walls_ = std::move(walls);
   wsx_.assign(walls_.size(), std::vector<double>(p_.size(), 0.0));
   wsz_.assign(walls_.size(), std::vector<double>(p_.size(), 0.0));
+  for (std::size_t w = 0; w < walls_.size(); ++w)
+    external_work_ += wall_elastic_energy(config_.wall_law, walls_[w], state, wsx_[w], wsz_[w]);
   rebuild_wall_lists(); // from the present positions: valid until the next rebuild
 }
 

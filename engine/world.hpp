@@ -13,6 +13,7 @@
 #include "contact_list.hpp"
 #include "material.hpp"
 #include "particles.hpp"
+#include "stability.hpp"
 
 namespace silo {
 
@@ -81,6 +82,13 @@ public:
   void clear_shear_history();
 
   double kinetic_energy() const; // translational + rotational, J
+  // Kinetic, gravitational and elastic energy of the present state (the contacts as of the
+  // last force evaluation, at the present positions).
+  Energy energy() const;
+  // The energy brought in from outside since the start (J): particles added, placed or
+  // removed with their energy, walls replaced. What the energy balance subtracts.
+  double external_work() const { return external_work_; }
+  void set_max_overlap_ratio(double r) { config_.max_overlap_ratio = r; }
   // 1 for the particles (by memory index) that overlap another particle or a wall.
   std::vector<std::uint8_t> touching() const;
 
@@ -106,6 +114,10 @@ private:
     f(0, n);
   }
   void index_ids(); // index_of_id_ from p_.id
+  // Kinetic + gravitational energy of particle i, and with only = i the elastic energy of its
+  // contacts (everything else when only is SIZE_MAX).
+  double particle_energy(std::size_t i) const;
+  double elastic_energy(std::size_t only = SIZE_MAX) const;
   bool needs_rebuild() const;
   StepFailure compute_forces(bool update_shear);
 
@@ -133,6 +145,7 @@ private:
   double max_radius_ = 0.0;
   std::uint64_t step_ = 0, contacts_ = 0;
   double max_overlap_ = 0.0;
+  double external_work_ = 0.0;
 };
 
 } // namespace silo

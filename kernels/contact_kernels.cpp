@@ -191,4 +191,34 @@ void wall_near_list(const Wall& wall, const PlanarState& p, double reach,
   }
 }
 
+double pair_elastic_energy(const ContactLaw& law, const PlanarState& p, PairListView list,
+                           std::size_t only) {
+  double e = 0.0;
+  for (std::size_t k = 0; k < list.i.size(); ++k) {
+    const std::uint32_t i = list.i[k], j = list.j[k];
+    if (only < p.x.size() && i != only && j != only) continue;
+    const double dx = p.x[i] - p.x[j], dz = p.z[i] - p.z[j];
+    const double ri = p.radius[i], rj = p.radius[j];
+    if (!in_contact(dx, dz, ri + rj)) continue;
+    const double delta = ri + rj - std::sqrt(dx * dx + dz * dz);
+    e += contact_elastic_energy(law, ri * rj / (ri + rj), delta,
+                                list.sx[k] * list.sx[k] + list.sz[k] * list.sz[k]);
+  }
+  return e;
+}
+
+double wall_elastic_energy(const ContactLaw& law, const Wall& wall, const PlanarState& p,
+                           std::span<const double> sx, std::span<const double> sz,
+                           std::size_t only) {
+  double e = 0.0;
+  const bool one = only < p.x.size();
+  for (std::size_t i = one ? only : 0; i < (one ? only + 1 : p.x.size()); ++i) {
+    const double ri = p.radius[i];
+    const WallContact wc = wall_contact(wall, Vec2{p.x[i], p.z[i]});
+    if (!wall_touches(wall, wc, ri) || !(wc.r > 0.0)) continue;
+    e += contact_elastic_energy(law, ri, ri - wc.r, sx[i] * sx[i] + sz[i] * sz[i]);
+  }
+  return e;
+}
+
 } // namespace silo

@@ -1,6 +1,7 @@
 #pragma once
 // Force kernels over spans: pair contacts from a candidate list, then particle-wall contacts.
 // Scalar reference implementations; they are the specification the SIMD twins must match.
+#include <cstddef>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -62,5 +63,14 @@ ContactStats wall_forces(const ContactLaw& law, const Wall& wall, const PlanarSt
 void wall_near_list(const Wall& wall, const PlanarState& p, double reach,
                     std::vector<std::uint32_t>& near, std::span<double> sx, std::span<double> sz,
                     std::span<double> out_fx = {});
+
+// The elastic energy (J) stored in the overlapping pairs of the list, or (only < size) in the
+// pairs that include the particle of memory index `only`.
+double pair_elastic_energy(const ContactLaw& law, const PlanarState& p, PairListView list,
+                           std::size_t only = SIZE_MAX);
+// The elastic energy stored in one wall's contacts with every particle (sx, sz: its shear).
+double wall_elastic_energy(const ContactLaw& law, const Wall& wall, const PlanarState& p,
+                           std::span<const double> sx, std::span<const double> sz,
+                           std::size_t only = SIZE_MAX);
 
 } // namespace silo

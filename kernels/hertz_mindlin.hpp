@@ -90,4 +90,15 @@ inline ContactResult<V, S, R> hertz_mindlin(const ContactLaw& law, R r_star, R m
   return {fn * n + ft, cross(n, ft), fn};
 }
 
+// The energy a contact stores (J): the normal Hertz spring, the integral of k_n delta over the
+// overlap, (2/5) k_n delta^2 = (8/15) Y* sqrt(R*) delta^(5/2), and the tangential spring at
+// its present stiffness, k_t |s|^2 / 2. (k_t follows the overlap, so the tangential part is
+// the spring's energy at this state, not the work done on it: the model is not exactly
+// conservative, which the energy balance's margin covers.)
+inline double contact_elastic_energy(const ContactLaw& law, double r_star, double delta,
+                                     double shear_sq) {
+  const double a = std::sqrt(r_star * delta);
+  return 0.4 * (4. / 3. * law.y_star * a) * delta * delta + 0.5 * (8. * law.g_star * a) * shear_sq;
+}
+
 } // namespace silo

@@ -13,6 +13,7 @@ struct Collision {
   double max_overlap = 0.0; // m
   double ke_before = 0.0, ke_after = 0.0;
   bool ended = false;
+  bool failed = false; // a step failed (an overlap beyond a radius): the collision stopped
 };
 
 inline Scene collision_scene(bool wall, double v, double dt, double e, double mu,
@@ -23,6 +24,7 @@ inline Scene collision_scene(bool wall, double v, double dt, double e, double mu
   s.dt = dt;
   s.gravity = {0.0, 0.0};
   s.sort_every = 0;
+  s.max_overlap_ratio = 1.0; // the integrator's own behaviour, not the run-time checks
   const double R = 0.5e-3, gap = gap_factor * v * dt;
   if (wall) {
     s.particles.push_back({1e-3, {R + gap, 0.0}, {-v, 0.0}, 0.0});
@@ -48,7 +50,10 @@ inline Collision collide(const Scene& s, long max_steps = 10000000) {
   c.ke_before = w.kinetic_energy();
   bool touched = false;
   for (long k = 0; k < max_steps; ++k) {
-    w.step();
+    if (w.step().failed) {
+      c.failed = true;
+      break;
+    }
     const double o = overlap();
     if (o > 0.0) {
       touched = true;

@@ -12,9 +12,12 @@ using namespace silo;
 
 TEST_CASE("an explosion is detected, reported and not written", "[failure]") {
   // 5 m/s head-on at dt = 1e-4 s: the spheres close 0.5 mm = R per step, so the first
-  // contact already overlaps by 0.85 R (the limit is 0.5 R). (An energy-balance check, which
-  // catches the subtler failures, belongs to the stability work.)
+  // contact already overlaps by 0.85 R, where the scene's derived limit (the elastic peak of
+  // a 5 m/s impact) is 0.32 R. Such a step is refused at start-up; forced, the run-time
+  // check stops it. (The checks at their boundaries: test_stability.cpp.)
   Scene s = test::collision_scene(false, 5.0, 1e-4, 0.3, 0.5, 0.15);
+  s.max_overlap_ratio = 0.0; // derived ("auto"), as in a scene file that does not set it
+  s.force_dt = true;
   s.steps = 50;
   s.trajectory = (std::filesystem::temp_directory_path() / "silo_explosion.bin").string();
   const auto r = run_scene(s);
