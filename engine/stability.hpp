@@ -60,8 +60,11 @@ struct Energy {
 };
 
 // The balance: contacts only dissipate and gravity is conservative, so the energy net of the
-// work done from outside (insertions, teleports, walls changed) never rises. A rise above its
-// lowest value by more than margin * (active energy now + at that lowest point) is a failure.
+// work done from outside (insertions, teleports, walls changed), E - W, never rises. A rise
+// above its lowest value by more than margin * (active energy now + at that lowest point)
+// ("active" = kinetic + elastic, what the integrator can get wrong) is a failure: energy
+// created, fast or slowly. (A two-sided balance against the dissipation the contacts report
+// was tried and measured: docs/speed-vs-accuracy.md, "What the balance does not see".)
 class EnergyBalance {
 public:
   explicit EnergyBalance(double margin = 0.05) : margin_(margin) {}

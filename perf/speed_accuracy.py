@@ -60,16 +60,18 @@ class Study:
         os.makedirs(a.out, exist_ok=True)
         q = a.quick
         self.seeds = [1, 2, 3] if q else [1, 2, 3, 4, 5, 6]
-        self.dts = [2e-5, 1e-5, 5e-6, 2e-6] if q else [2e-5, 1e-5, 5e-6, 2e-6, 1e-6]
+        self.dts = [2e-5, 1.5e-5, 1e-5, 5e-6, 2e-6] if q else [2e-5, 1.5e-5, 1e-5, 5e-6, 2e-6, 1e-6]
         self.warmup_s = 0.1
         self.consecutive = 2000 if q else 10000  # frames 1e-5 s apart
         self.averages = 100 if q else 300  # frames 0.01 s apart
         self.strides = [1, 2, 5, 10, 20, 50]
         self.skins = [0.02, 0.05, 0.1, 0.2, 0.4]
         self.sorts = [0, 100, 1000, 10000]
+        self.rounds = 3 if q else 5
         if a.smoke:  # the pipeline itself, in a minute (not a result)
             self.seeds, self.dts, self.consecutive, self.averages = [1, 2], [2e-5, 1e-5], 200, 5
             self.strides, self.skins, self.sorts = [1, 2], [0.1, 0.2], [1000]
+            self.rounds = 2
             self.warmup_s = 0.01
         self.results = {"mode": "smoke" if a.smoke else "quick" if q else "full", "default": DEFAULT}
 
@@ -102,10 +104,17 @@ janssen_every_steps = {round(1e-3 / dt)}
             f.write(text)
         return path
 
-    def silo(self, scene, out, *args):
+    def silo(self, scene, out, *args, may_fail=False):
+        """Runs silo_run; returns (summary, wall seconds), or (None, the failure's message)
+        when a run that may fail stops on a numerical failure (exit 3)."""
         shutil.rmtree(out, ignore_errors=True)
         t0 = time.time()
-        sh([self.run_exe, scene, "--quiet", "--out", out, *args])
+        cmd = [self.run_exe, scene, "--quiet", "--out", out, *args]
+        r = subprocess.run(cmd, capture_output=True, text=True)
+        if r.returncode == 3 and may_fail:
+            return None, r.stderr.strip().splitlines()[-1]
+        if r.returncode != 0:
+            sys.exit(f"failed ({r.returncode}): {' '.join(cmd)}\n{r.stderr}")
         wall = time.time() - t0
         with open(os.path.join(out, "summary.json")) as f:
             return json.load(f), wall
@@ -134,7 +143,11 @@ janssen_every_steps = {round(1e-3 / dt)}
                 name = f"dt{dt:g}_s{seed}"
                 out = os.path.join(self.a.out, name)
                 summ, wall = self.silo(self.scene("dt", dt), out, "--from-packing", pack,
-                                       "--seed", str(seed))
+                                       "--seed", str(seed), may_fail=True)
+                if summ is None:
+                    runs[name] = {"dt": dt, "seed": seed, "failed": wall}
+                    print(f"  dt {dt:g} seed {seed}: stopped: {wall}", flush=True)
+                    continue
                 rep = os.path.join(out, "replay")
                 sh([self.replay_exe, os.path.join(out, "traj.bin"), "--no-plots", "--out", rep])
                 with open(os.path.join(rep, "replay.json")) as f:
@@ -159,9 +172,15 @@ janssen_every_steps = {round(1e-3 / dt)}
                 shutil.rmtree(rep)
         self.results["dt_runs"] = runs
         table = []
+        self.results["dt_failed"] = {}
         for dt in self.dts:
-            rs = [r for r in runs.values() if r["dt"] == dt]
-            row = {"dt": dt}
+            rs = [r for r in runs.values() if r["dt"] == dt and "failed" not in r]
+            failed = [r["failed"] for r in runs.values() if r["dt"] == dt and "failed" in r]
+            if failed:
+                self.results["dt_failed"][f"{dt:g}"] = failed
+            if len(rs) < 2:
+                continue
+            row = {"dt": dt, "failed_runs": len(failed)}
             for key in ("flow", "phi", "gamma_star"):
                 row[key], row[key + "_err"] = mean_err([r[key] for r in rs], [r[key + "_err"] for r in rs])
             row["wall_per_sim_s"] = min(r["wall_per_sim_s"] for r in rs)
@@ -209,36 +228,38 @@ janssen_every_steps = {round(1e-3 / dt)}
 
     # -- neighbour structure -----------------------------------------------------------------
     def neighbours(self, pack):
-        table = []
-        ref_csv = None
+        """Cost of each skin and sort interval: every setting once per round, the rounds
+        interleaved so that the machine's drifts hit them alike; the median of the rounds."""
         settings = [("skin_d", v) for v in self.skins] + [("sort_every", v) for v in self.sorts]
-        for key, v in settings:
-            skin = v if key == "skin_d" else DEFAULT["skin_d"]
-            sort = v if key == "sort_every" else DEFAULT["sort_every"]
-            s = self.scene(f"nb_{key}_{v}", warmup_s=0.2, consecutive=0, averages=1,
-                           neighbour=f"[neighbour]\nskin = {skin * 1e-3!r}\nsort_every = {sort}")
-            best = None
-            for rep in range(2):  # the faster of two: the machine is noisy
+        rates = {k: [] for k in settings}
+        csvs = {}
+        for rnd in range(self.rounds):
+            for key, v in settings:
+                skin = v if key == "skin_d" else DEFAULT["skin_d"]
+                sort = v if key == "sort_every" else DEFAULT["sort_every"]
+                s = self.scene(f"nb_{key}_{v}", warmup_s=0.2, consecutive=0, averages=1,
+                               neighbour=f"[neighbour]\nskin = {skin * 1e-3!r}\nsort_every = {sort}")
                 out = os.path.join(self.a.out, f"nb_{key}_{v}")
                 summ, _ = self.silo(s, out, "--from-packing", pack)
-                rate = {p["name"]: p for p in summ["phases"]}["warmup"]["particle_steps_per_second"]
-                best = max(best or 0, rate)
-            csv = sh([self.replay_exe, os.path.join(out, "traj.bin"), "--export", "csv",
-                      "--recording", "averages"])
-            if key == "skin_d" and v == DEFAULT["skin_d"]:
-                ref_csv = csv
-            table.append({"parameter": key, "value": v, "particle_steps_per_s": best, "csv": csv})
-            shutil.rmtree(out)
-        for row in table:
-            row["bitwise_equal_to_default"] = row.pop("csv") == ref_csv
+                rates[(key, v)].append(
+                    {p["name"]: p for p in summ["phases"]}["warmup"]["particle_steps_per_second"])
+                if rnd == 0:
+                    csvs[(key, v)] = sh([self.replay_exe, os.path.join(out, "traj.bin"), "--export",
+                                         "csv", "--recording", "averages"])
+                shutil.rmtree(out)
+        ref = csvs[("skin_d", DEFAULT["skin_d"])]
+        table = []
+        for key, v in settings:
+            r = sorted(rates[(key, v)])
+            table.append({"parameter": key, "value": v, "particle_steps_per_s": r[len(r) // 2],
+                          "rounds": r, "bitwise_equal_to_default": csvs[(key, v)] == ref})
         self.results["neighbour_table"] = table
         return table
 
     # -- the chart ---------------------------------------------------------------------------
     def pareto(self, points):
-        """points: list of (cost, [errors...]); returns the indices on the front (no other
-        point is cheaper and at least as accurate in every error; an error consistent with
-        zero within 3 sigma counts as zero)."""
+        """points: list of (cost, [error bounds...]); the indices on the front: no other point
+        is cheaper with every error bound at most as large."""
         front = []
         for i, (ci, ei) in enumerate(points):
             dominated = any(cj < ci and all(a <= b for a, b in zip(ej, ei))
@@ -252,18 +273,21 @@ janssen_every_steps = {round(1e-3 / dt)}
         with open(os.path.join(docs, "results.json"), "w") as f:
             json.dump(self.results, f, indent=1)
 
-        def sig(b, e):  # a bias that noise explains counts as zero
-            return 0.0 if abs(b) <= 3 * e else abs(b)
+        def bound(b, e):  # the largest bias the data allow (3 sigma): noise never counts as
+            return abs(b) + 3 * e  # a bias, nor as an accuracy the data do not show
+
+        def shown(b, e):  # a bias beyond 3 sigma is marked
+            return f"{100 * b:+.2f} +- {100 * e:.2f} %" + (" (*)" if abs(b) > 3 * e else "")
 
         # e_eff error of the fastest pair impact (3 m/s) at each dt of the silo axis.
         eerr = {float(r["dt"]): float(r["e_rms_error"]) for r in coll
                 if r["kind"] == "pair" and float(r["v"]) == 3.0}
         pts = [(r["wall_per_sim_s"], [eerr.get(r["dt"], 0.0)] +
-                [sig(r[k + "_bias"], r[k + "_bias_err"]) for k in ("flow", "phi", "gamma_star")])
+                [bound(r[k + "_bias"], r[k + "_bias_err"]) for k in ("flow", "phi", "gamma_star")])
                for r in dts]
         for i in self.pareto(pts):
             dts[i]["pareto"] = True
-        spts = [(r["bytes_per_sim_s"], [sig(r["gamma_star_bias"], r["gamma_star_bias_err"])]) for r in strides]
+        spts = [(r["bytes_per_sim_s"], [bound(r["gamma_star_bias"], r["gamma_star_bias_err"])]) for r in strides]
         for i in self.pareto(spts):
             strides[i]["pareto"] = True
         for key in ("skin_d", "sort_every"):
@@ -276,29 +300,34 @@ janssen_every_steps = {round(1e-3 / dt)}
 
         md = []
         md.append("| dt (s) | wall s per simulated s | particle-steps/s | e_eff error at 3 m/s (rms) | "
-                  "flow rate bias | phi bias | Gamma* bias | energy check (worst / allowance) | front |")
+                  "flow rate bias | phi bias | Gamma* bias | energy rise (worst / allowance) | front |")
         md.append("|---|---|---|---|---|---|---|---|---|")
         for r in dts:
             md.append(f"| {r['dt']:g}{' (default)' if r['dt'] == DEFAULT['dt'] else ''} | "
                       f"{r['wall_per_sim_s']:.1f} | {r['particle_steps_per_s']:.3g} | "
                       f"{100 * eerr.get(r['dt'], float('nan')):.1f} % | "
-                      + " | ".join(f"{100 * r[k + '_bias']:+.2f} +- {100 * r[k + '_bias_err']:.2f} %"
+                      + " | ".join(shown(r[k + "_bias"], r[k + "_bias_err"])
                                    for k in ("flow", "phi", "gamma_star"))
                       + f" | {r['energy_worst']:.3g} | {'yes' if r.get('pareto') else 'no'} |")
+        for dt, msgs in self.results.get("dt_failed", {}).items():
+            md.append(f"\ndt = {dt} s: {len(msgs)} of {len(self.seeds)} runs stopped by the run-time "
+                      f"checks; the first: `{msgs[0]}`")
         md.append("")
         md.append("| stride (steps) | bytes per simulated s (consecutive recording) | Gamma* bias (paired) | front |")
         md.append("|---|---|---|---|")
         for r in strides:
             md.append(f"| {r['stride']}{' (default)' if r['stride'] == DEFAULT['stride'] else ''} | "
-                      f"{r['bytes_per_sim_s']:.3g} | {100 * r['gamma_star_bias']:+.2f} +- "
-                      f"{100 * r['gamma_star_bias_err']:.2f} % | {'yes' if r.get('pareto') else 'no'} |")
+                      f"{r['bytes_per_sim_s']:.3g} | {shown(r['gamma_star_bias'], r['gamma_star_bias_err'])} | "
+                      f"{'yes' if r.get('pareto') else 'no'} |")
         md.append("")
-        md.append("| parameter | value | particle-steps/s (best of 2) | state bitwise equal to the default's | front |")
-        md.append("|---|---|---|---|---|")
+        md.append(f"| parameter | value | particle-steps/s (median of {self.rounds} interleaved rounds) | "
+                  "rounds | state bitwise equal to the default's | front |")
+        md.append("|---|---|---|---|---|---|")
         for r in nbs:
             dflt = r["value"] == DEFAULT[r["parameter"]]
             md.append(f"| {r['parameter']} | {r['value']}{' (default)' if dflt else ''} | "
-                      f"{r['particle_steps_per_s']:.3g} | {'yes' if r['bitwise_equal_to_default'] else 'NO'} | "
+                      f"{r['particle_steps_per_s']:.3g} | {', '.join(f'{x:.3g}' for x in r['rounds'])} | "
+                      f"{'yes' if r['bitwise_equal_to_default'] else 'NO'} | "
                       f"{'yes' if r['pareto'] else 'no'} |")
         with open(os.path.join(docs, "tables.md"), "w") as f:
             f.write("\n".join(md) + "\n")
