@@ -664,6 +664,7 @@ void SiloRun::load_state(const std::string& path, bool packing) {
     std::uint64_t offsets[2];
     if (std::fread(offsets, sizeof offsets, 1, f) != 1) throw std::runtime_error("truncated");
     world_.load(f);
+    if (packing) world_.force_rebuild(); // the scene may use another skin
     if (packing) {
       const Scene old = parse_scene(std::string(text.begin(), text.end()), path);
       const SiloSpec& o = old.silo;

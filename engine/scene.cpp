@@ -464,7 +464,9 @@ void validate(const Scene& s) {
 
 double Scene::resolved_skin() const {
   if (skin >= 0.0) return skin;
-  if (is_silo) return 0.1 * silo.diameter * (1 + silo.polydispersity);
+  // Silo: 0.4 d, the fastest measured in discharge (docs/speed-vs-accuracy.md: +17 % over
+  // 0.1 d, the rebuilds being triggered by the re-inserted particles falling at up to 1.6 m/s).
+  if (is_silo) return 0.4 * silo.diameter * (1 + silo.polydispersity);
   double dmax = 0.0;
   for (const auto& p : particles) dmax = std::max(dmax, p.diameter);
   return 0.1 * dmax;

@@ -89,6 +89,9 @@ public:
   // removed with their energy, walls replaced. What the energy balance subtracts.
   double external_work() const { return external_work_; }
   void set_max_overlap_ratio(double r) { config_.max_overlap_ratio = r; }
+  // Rebuilds the candidate list before the next force evaluation (a saved packing reused
+  // with another skin: its list was built for the old one).
+  void force_rebuild() { force_rebuild_ = true; }
   // 1 for the particles (by memory index) that overlap another particle or a wall.
   std::vector<std::uint8_t> touching() const;
 

@@ -252,7 +252,8 @@ janssen_every_steps = {round(1e-3 / dt)}
         for key, v in settings:
             r = sorted(rates[(key, v)])
             table.append({"parameter": key, "value": v, "particle_steps_per_s": r[len(r) // 2],
-                          "rounds": r, "bitwise_equal_to_default": csvs[(key, v)] == ref})
+                          "rounds": r, "rounds_in_order": rates[(key, v)],
+                          "bitwise_equal_to_default": csvs[(key, v)] == ref})
         self.results["neighbour_table"] = table
         return table
 
@@ -337,49 +338,57 @@ janssen_every_steps = {round(1e-3 / dt)}
             f.write("# dt wall_per_sim_s e_err flow_bias flow_err phi_bias phi_err gs_bias gs_err pareto\n")
             for r in dts:
                 f.write(f"{r['dt']} {r['wall_per_sim_s']} {eerr.get(r['dt'], 0)} "
-                        + " ".join(f"{100 * abs(r[k + '_bias'])} {100 * r[k + '_bias_err']}"
+                        + " ".join(f"{100 * r[k + '_bias']} {100 * r[k + '_bias_err']}"
                                    for k in ("flow", "phi", "gamma_star"))
                         + f" {1 if r.get('pareto') else 0}\n")
         with open(os.path.join(docs, "stride.dat"), "w") as f:
             f.write("# stride bytes_per_sim_s gs_bias gs_err pareto\n")
             for r in strides:
-                f.write(f"{r['stride']} {r['bytes_per_sim_s']} {100 * abs(r['gamma_star_bias'])} "
+                f.write(f"{r['stride']} {r['bytes_per_sim_s']} {100 * r['gamma_star_bias']} "
                         f"{100 * r['gamma_star_bias_err']} {1 if r.get('pareto') else 0}\n")
         with open(os.path.join(docs, "collisions_pair3.dat"), "w") as f:
             for r in coll:
                 if r["kind"] == "pair" and float(r["v"]) == 3.0:
                     f.write(f"{r['dt']} {1 / float(r['dt'])} {100 * float(r['e_rms_error'])}\n")
-        gp = f"""set terminal svg size 1100,800 dynamic font "sans,11"
+        gp = f"""set terminal svg size 1100,820 dynamic noenhanced font "sans,11"
 set output "{os.path.join(docs, 'chart.svg')}"
-set multiplot layout 2,2 title "Speed against accuracy: quick reference silo (D = 6 d, N = 5000), {self.results['mode']} study"
-set logscale x
+set multiplot layout 2,2 title "Speed against accuracy: the quick reference silo (D = 6 d, N = 5000, planar), {self.results['mode']} study"
 set grid
 set key top right
-set title "Time step: collisions (pair, 3 m/s head-on, 16 phases)"
-set xlabel "steps per simulated second (1/dt)"
-set ylabel "restitution error against the ODE (rms, %)"
-set logscale y
-plot "{docs}/collisions_pair3.dat" u 2:3 w lp pt 7 t "e_eff error", \\
-     "{docs}/collisions_pair3.dat" u ($1==1e-5?$2:1/0):3 w p pt 6 ps 3 lw 2 t "default dt"
+set title "Time step: head-on pair collisions at 3 m/s (16 phases)"
+set logscale xy
+set xlabel "cost: steps per simulated second (1/dt)"
+set ylabel "restitution error against the contact ODE (rms, %)"
+set arrow 1 from first 1/5.05e-5, graph 0 to first 1/5.05e-5, graph 1 nohead dt 2 lc "red"
+set label 1 "refused above" at first 1/5.05e-5, graph 0.92 right offset -0.5,0 tc "red"
+plot "{docs}/collisions_pair3.dat" u 2:3 w lp pt 7 t "restitution error", \
+     "{docs}/collisions_pair3.dat" u (abs($1-1e-5)<1e-12?$2:1/0):3 w p pt 6 ps 3 lw 2 t "default dt = 1e-5 s"
+unset arrow 1
+unset label 1
 unset logscale y
-set title "Time step: silo observables against the finest dt"
-set xlabel "wall seconds per simulated second (2 cores)"
-set ylabel "|bias| (%), error bars 1 sigma"
-plot "{docs}/dt.dat" u ($2*0.97):4:5 w yerrorbars pt 7 t "flow rate", \\
-     "{docs}/dt.dat" u 2:6:7 w yerrorbars pt 5 t "phi", \\
-     "{docs}/dt.dat" u ($2*1.03):8:9 w yerrorbars pt 9 t "Gamma*", \\
-     "{docs}/dt.dat" u ($10==1?$2:1/0):(0) w p pt 2 ps 2 t "Pareto front", \\
-     "{docs}/dt.dat" u ($1==1e-5?$2:1/0):(0) w p pt 6 ps 3 lw 2 t "default"
-set title "Recording stride: Gamma* of every k-th frame (paired)"
-set xlabel "bytes of consecutive recording per simulated second"
-set ylabel "|Gamma* bias| (%)"
-plot "{docs}/stride.dat" u 2:3:4 w yerrorbars pt 7 t "Gamma*", "" u 2:3:(sprintf("%d", $1)) w labels offset 1.5,0.8 notitle, \\
-     "{docs}/stride.dat" u ($5==1?$2:1/0):3 w p pt 2 ps 2 t "Pareto front", \\
-     5 w l dt 2 t "5 % bias"
+set title "Time step: silo observables against the finest dt (3 seeds)"
+set xlabel "cost: wall seconds per simulated second (2 threads)"
+set ylabel "bias (%), error bars 1 sigma"
+plot "{docs}/dt.dat" u ($2*0.97):4:5 w yerrorbars pt 7 t "flow rate", \
+     "{docs}/dt.dat" u 2:6:7 w yerrorbars pt 5 t "phi", \
+     "{docs}/dt.dat" u ($2*1.03):8:9 w yerrorbars pt 9 t "Gamma*", \
+     "{docs}/dt.dat" u 2:(-16):(sprintf("%g s%s", $1, $10==1 ? " (front)" : "")) w labels rotate by 90 left notitle, \
+     "{docs}/dt.dat" u (abs($1-1e-5)<1e-12?$2:1/0):(0) w p pt 6 ps 3 lw 2 t "default"
+set title "Recording stride: Gamma* of every k-th frame, paired with stride 1"
+set xlabel "cost: bytes of consecutive recording per simulated second"
+set ylabel "Gamma* bias (%), error bars 1 sigma"
+set arrow 2 from graph 0, first -5 to graph 1, first -5 nohead dt 2 lc "red"
+set label 2 "-5 %" at graph 0.02, first -5 offset 0,0.7 tc "red"
+plot "{docs}/stride.dat" u 2:3:4 w yerrorbars pt 7 t "Gamma*", \
+     "" u 2:3:(sprintf("%d", $1)) w labels offset 1.2,0.9 notitle, \
+     "" u ($1==1?$2:1/0):3 w p pt 6 ps 3 lw 2 t "default"
+unset arrow 2
+unset label 2
 unset logscale x
-set title "Neighbour skin and sort interval: cost only (states bitwise equal)"
-set xlabel "setting"
-set ylabel "particle-steps per second"
+set title "Neighbour skin and sort interval: cost only (every state bitwise equal)"
+set xlabel ""
+set ylabel "particle-steps per second (median of rounds)"
+set yrange [0:*]
 set style data histogram
 set style fill solid 0.6
 set xtics rotate by -30
@@ -388,7 +397,7 @@ unset multiplot
 """
         with open(os.path.join(docs, "neighbour.dat"), "w") as f:
             for r in nbs:
-                label = ("skin " + f"{r['value']}d") if r["parameter"] == "skin_d" else f"sort {r['value']}"
+                label = (f"skin {r['value']} d") if r["parameter"] == "skin_d" else f"sort every {r['value']}"
                 f.write(f"\"{label}\" {r['particle_steps_per_s']}\n")
         with open(os.path.join(docs, "chart.gp"), "w") as f:
             f.write(gp)
@@ -405,11 +414,38 @@ def main():
     p.add_argument("--build", default="build")
     p.add_argument("--out")
     p.add_argument("--docs", default="docs/speed-vs-accuracy")
+    p.add_argument("--neighbours-only", type=int, metavar="ROUNDS",
+                   help="only the neighbour axis, skins 0.1, 0.2, 0.4 d and sort intervals "
+                   "1000, 10000, in this many interleaved rounds, into neighbours.md")
+    p.add_argument("--replot", action="store_true",
+                   help="redraw the tables and the chart from the docs folder's results.json")
     a = p.parse_args()
     a.quick = a.quick or a.smoke
     a.out = a.out or ("runs/speed_accuracy_quick" if a.quick else "runs/speed_accuracy")
     os.makedirs(a.docs, exist_ok=True)
     st = Study(a)
+    if a.neighbours_only:
+        st.skins, st.sorts, st.rounds = [0.1, 0.2, 0.4], [1000, 10000], a.neighbours_only
+        rows = st.neighbours(st.packing())
+        base = {r["parameter"]: r for r in rows if r["value"] == DEFAULT[r["parameter"]]}
+        lines = [f"| parameter | value | median particle-steps/s ({st.rounds} rounds) | rounds | "
+                 "faster than the default in rounds | bitwise equal |", "|---|---|---|---|---|---|"]
+        for r in rows:
+            b = base[r["parameter"]]["rounds_in_order"]
+            wins = sum(x > y for x, y in zip(r["rounds_in_order"], b))
+            lines.append(f"| {r['parameter']} | {r['value']} | {r['particle_steps_per_s']:.3g} | "
+                         f"{', '.join(f'{x:.3g}' for x in r['rounds_in_order'])} | {wins} of {st.rounds} | "
+                         f"{'yes' if r['bitwise_equal_to_default'] else 'NO'} |")
+        with open(os.path.join(a.docs, "neighbours.md"), "w") as f:
+            f.write("\n".join(lines) + "\n")
+        print("\n".join(lines))
+        return
+    if a.replot:
+        with open(os.path.join(a.docs, "results.json")) as f:
+            st.results = json.load(f)
+        r = st.results
+        st.report(r["collisions"], r["dt_table"], r["stride_table"], r["neighbour_table"])
+        return
     t0 = time.time()
     print("collisions ...", flush=True)
     coll = st.collisions()
