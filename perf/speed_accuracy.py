@@ -16,8 +16,9 @@ the cost and the error against the finest setting, with errors from independent 
 
 Precision has one path (double) and the quasi-2D model does not exist yet: nothing to chart.
 
-  perf/speed_accuracy.py --quick   (about 25 minutes on 2 cores)
-  perf/speed_accuracy.py --full    (about 4 hours on 2 cores: longer recordings, 6 seeds,
+  perf/speed_accuracy.py --quick   (about 20 minutes on 2 cores: 1172 s measured)
+  perf/speed_accuracy.py --full    (about 3 hours on 2 cores, estimated from the quick
+                                    study's costs: longer recordings, 6 seeds,
                                     dt down to 1e-6 s)
 Options: --build DIR (default build), --out DIR (default runs/speed_accuracy[_quick]),
 --docs DIR (where the table, the JSON and the chart go; default docs/speed-vs-accuracy).
