@@ -914,7 +914,9 @@ RunResult SiloRun::run() {
     if (!failure_.empty()) return finish(exit_numerical_failure, failure_);
     const bool checkpoint =
         opt_.checkpoint_every && world_.step_count() % opt_.checkpoint_every == 0;
-    if ((checks_.due(world_) || checkpoint || st_.phase == done || st_.unresolved) && !checked())
+    if ((checks_.due(world_) || checkpoint || st_.phase == done || st_.unresolved ||
+         out_->full()) &&
+        !checked())
       return finish(exit_numerical_failure, failure_);
     if (st_.unresolved) {
       enter(done);

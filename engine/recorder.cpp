@@ -45,6 +45,7 @@ void CheckedWriter::release() {
     }
   }
   held_.clear();
+  bytes_ = 0;
 }
 
 std::string RunChecks::check(const World& w) {

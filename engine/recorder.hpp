@@ -20,20 +20,29 @@ template <class Keep> void capture_if(const World& world, Keep keep, bool forces
 Precision storage_precision(const Scene& scene, double diameter);
 
 // Records wait here until the run's next check passes (release); a failure drops them, so
-// that the trajectory ends at the last state that passed every check.
+// that the trajectory ends at the last state that passed every check. full(): the records
+// held take more than 64 MB, and the run should check (and release) now.
 class CheckedWriter {
 public:
   explicit CheckedWriter(TrajectoryWriter& out) : out_(out) {}
-  void write(const Frame& f) { held_.emplace_back(f); }
-  void write(const Event& e) { held_.emplace_back(e); }
+  void write(const Frame& f) {
+    held_.emplace_back(f);
+    bytes_ += f.size() * (sizeof(std::uint32_t) + 8 * sizeof(double));
+  }
+  void write(const Event& e) {
+    held_.emplace_back(e);
+    bytes_ += e.ids.size() * sizeof(std::uint32_t);
+  }
   void release();
-  void drop() { held_.clear(); }
+  void drop() { held_.clear(), bytes_ = 0; }
+  bool full() const { return bytes_ > (std::size_t(64) << 20); }
   std::uint64_t frames() const { return frames_; } // frames released so far
   TrajectoryWriter& out() { return out_; }
 
 private:
   TrajectoryWriter& out_;
   std::vector<std::variant<Frame, Event>> held_;
+  std::size_t bytes_ = 0;
   std::uint64_t frames_ = 0;
 };
 

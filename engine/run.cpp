@@ -72,14 +72,17 @@ RunResult run_scene(const Scene& scene, const RunHooks& hooks) {
   out.write(capture(world));
   out.release();
   for (std::uint64_t k = 1; k <= scene.steps; ++k) {
-    if (hooks.stop && hooks.stop->load())
+    if (hooks.stop && hooks.stop->load()) {
+      if (auto what = checks.check(world); !what.empty())
+        return finish(exit_numerical_failure, what);
       return finish(exit_interrupted, "interrupted by a signal");
+    }
     if (hooks.before_step) hooks.before_step(world);
     if (scene.sort_every && k % scene.sort_every == 0) world.sort_by_cells();
     if (auto f = world.step(); f.failed)
       return finish(exit_numerical_failure, checks.explain(f.what));
     if (k % scene.every_steps == 0) out.write(capture(world));
-    if (checks.due(world) || k == scene.steps) {
+    if (checks.due(world) || k == scene.steps || out.full()) {
       if (auto what = checks.check(world); !what.empty())
         return finish(exit_numerical_failure, what);
       out.release();
