@@ -1,7 +1,7 @@
 #pragma once
 // Where the method fails, and how a run notices: the bounds a scene's physics sets on the
-// time step and on the overlaps (derived in docs/speed-vs-accuracy.md, "Stability"), and the
-// energy-balance check. Policy only; no kernel knows about it.
+// time step and on the overlaps (docs/speed-vs-accuracy.md, "Where each method fails" and
+// "Run-time checks"), and the energy-balance check. Policy only; no kernel knows about it.
 #include <cstdint>
 #include <string>
 #include <vector>

@@ -16,8 +16,8 @@ the cost and the error against the finest setting, with errors from independent 
 
 Precision has one path (double) and the quasi-2D model does not exist yet: nothing to chart.
 
-  perf/speed_accuracy.py --quick   (about 20 minutes on 2 cores: 1172 s measured)
-  perf/speed_accuracy.py --full    (about 3 hours on 2 cores, estimated from the quick
+  perf/speed_accuracy.py --quick   (about 16 minutes on 2 cores: 965 s measured)
+  perf/speed_accuracy.py --full    (about 2 hours on 2 cores, estimated from the quick
                                     study's costs: longer recordings, 6 seeds,
                                     dt down to 1e-6 s)
 Options: --build DIR (default build), --out DIR (default runs/speed_accuracy[_quick]),
@@ -34,7 +34,7 @@ import subprocess
 import sys
 import time
 
-DEFAULT = {"dt": 1e-5, "stride": 1, "skin_d": 0.1, "sort_every": 1000}
+DEFAULT = {"dt": 1e-5, "stride": 1, "skin_d": 0.4, "sort_every": 1000}  # silo scenes
 
 
 def sh(cmd, **kw):
@@ -66,7 +66,7 @@ class Study:
         self.consecutive = 2000 if q else 10000  # frames 1e-5 s apart
         self.averages = 100 if q else 300  # frames 0.01 s apart
         self.strides = [1, 2, 5, 10, 20, 50]
-        self.skins = [0.02, 0.05, 0.1, 0.2, 0.4]
+        self.skins = [0.02, 0.05, 0.1, 0.2, 0.4, 0.6, 0.8]
         self.sorts = [0, 100, 1000, 10000]
         self.rounds = 3 if q else 5
         if a.smoke:  # the pipeline itself, in a minute (not a result)
@@ -416,7 +416,7 @@ def main():
     p.add_argument("--out")
     p.add_argument("--docs", default="docs/speed-vs-accuracy")
     p.add_argument("--neighbours-only", type=int, metavar="ROUNDS",
-                   help="only the neighbour axis, skins 0.1, 0.2, 0.4 d and sort intervals "
+                   help="only the neighbour axis, skins 0.1 to 0.8 d and sort intervals "
                    "1000, 10000, in this many interleaved rounds, into neighbours.md")
     p.add_argument("--replot", action="store_true",
                    help="redraw the tables and the chart from the docs folder's results.json")
@@ -426,7 +426,7 @@ def main():
     os.makedirs(a.docs, exist_ok=True)
     st = Study(a)
     if a.neighbours_only:
-        st.skins, st.sorts, st.rounds = [0.1, 0.2, 0.4], [1000, 10000], a.neighbours_only
+        st.skins, st.sorts, st.rounds = [0.1, 0.2, 0.4, 0.6, 0.8], [1000, 10000], a.neighbours_only
         rows = st.neighbours(st.packing())
         base = {r["parameter"]: r for r in rows if r["value"] == DEFAULT[r["parameter"]]}
         lines = [f"| parameter | value | median particle-steps/s ({st.rounds} rounds) | rounds | "
