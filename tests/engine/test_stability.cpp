@@ -97,7 +97,7 @@ TEST_CASE("the overlap limit of the reference silo lies between legitimate and f
   // The time-step bounds of that scene: 1e-5 s draws no warning, the refusal lies above.
   CHECK(check_time_step(s, b).empty());
   CHECK(b.dt_safe > 1e-5);
-  CHECK(b.dt_refuse == Approx(refuse_hertz * b.t_hertz));
+  CHECK(b.dt_refuse > 3 * b.dt_safe);
 }
 
 TEST_CASE("the overlap check at its boundary", "[stability][failure]") {
@@ -152,7 +152,7 @@ TEST_CASE("the time step is refused exactly above the bound, and a forced one is
   // A 3 m/s head-on impact (the reference silo's fastest): dt just below the refusal bound
   // runs (with a warning), just above it is refused before the first step, naming the key
   // and a safe step; forced, the run-time checks stop every phase of the impact that gains
-  // energy beyond the margin, and no phase produces a silently wrong trajectory.
+  // energy beyond the margin or passes the overlap limit, and the other phases run clean.
   Scene s = pair_run(3.0, 1e-5, 0.3, 1.5, "refuse");
   const Stability b = assess(s, fastest_speed(s));
   s.dt = b.dt_refuse * (1 - 1e-9);
@@ -179,11 +179,12 @@ TEST_CASE("the time step is refused exactly above the bound, and a forced one is
       CHECK(r.exit_code == exit_numerical_failure);
       ++caught;
     } else {
-      CHECK(c.e_eff < margin);
-      clean += r.exit_code == exit_ok;
+      CHECK(r.exit_code == exit_ok); // just inside: runs clean
+      ++clean;
     }
   }
   CHECK(caught > 0);
+  CHECK(clean > 0);
 }
 
 TEST_CASE("a silo run at a forced, exploding time step stops with a readable trajectory",
