@@ -87,7 +87,9 @@ Stability assess(const Scene& scene, double v_max) {
   if (weight > 0.0)
     delta = std::max(
         {delta, static_overlap(law, pair_r, weight), static_overlap(law, z.r_max, weight)});
-  s.overlap_limit = delta / z.r_min;
+  // At least the initial overlaps a scene may start with: their springs can press another
+  // contact as deep, no deeper.
+  s.overlap_limit = std::max(delta / z.r_min, scene.initial_overlap_max);
   // The contact time of that fastest impact between the two smallest particles (the shortest).
   const double ms = sphere_mass(z.r_min, scene.material.density);
   s.t_hertz = v_max > 0.0 ? hertz_time(law, 0.5 * z.r_min, 0.5 * ms, 2.0 * v_max) : INFINITY;

@@ -211,3 +211,17 @@ TEST_CASE("a silo run at a forced, exploding time step stops with a readable tra
     if (k == 1)
       for (std::size_t j = 0; j < f.size(); ++j) CHECK(std::isfinite(f.x[j] + f.z[j]));
 }
+
+TEST_CASE("a scene at rest, without gravity, that starts in contact runs", "[stability]") {
+  // Nothing moves and nothing falls (v_max = 0), yet the initial overlap (0.8 % of R, within
+  // checks.initial_overlap_max) is legitimate: the derived limit is at least that.
+  Scene s = test::collision_scene(false, 0.0, 1e-5, 0.3, 0.5, 0.0);
+  s.particles[1].position.x = s.particles[0].position.x + 2 * R - 0.004 * R;
+  s.max_overlap_ratio = 0.0; // "auto"
+  s.steps = 2000;
+  s.trajectory = temp("at_rest");
+  const auto r = run_scene(s);
+  INFO(r.message);
+  CHECK(r.exit_code == exit_ok);
+  CHECK(assess(s, fastest_speed(s)).overlap_limit == s.initial_overlap_max);
+}
