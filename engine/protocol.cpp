@@ -830,7 +830,7 @@ RunResult SiloRun::run() {
   const auto t0 = std::chrono::steady_clock::now();
   phase_t0_ = last_progress_ = t0;
   RunResult res;
-  res.warnings = check_time_step(s_, checks_.stability()); // throws when refused
+  check_time_step(s_, checks_.stability()); // throws when refused (silo_run warns before)
   fs::create_directories(s_.out_dir);
   const std::string traj_path = (fs::path(s_.out_dir) / "traj.bin").string();
   const std::string log_path = (fs::path(s_.out_dir) / "log.csv").string();
@@ -890,11 +890,7 @@ RunResult SiloRun::run() {
     }
     log_line();
   }
-  {
-    double z = 0.0;
-    for (double v : world_.particles().z) z = std::max(z, v);
-    inserted_at(z); // a packing or checkpoint: as high as its highest particle
-  }
+  inserted_at(highest()); // a packing or checkpoint: as high as its highest particle
   checks_.start(world_);
   const std::string ckpt = (fs::path(s_.out_dir) / "checkpoint.bin").string();
   while (st_.phase != done) {

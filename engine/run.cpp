@@ -35,7 +35,7 @@ RunResult run_scene(const Scene& scene, const RunHooks& hooks) {
   const auto t0 = std::chrono::steady_clock::now();
   RunResult res;
   const Stability stability = assess(scene, fastest_speed(scene));
-  res.warnings = check_time_step(scene, stability); // throws when refused
+  check_time_step(scene, stability); // throws when refused (silo_run warns before)
   World world = make_world(scene);
   TrajectoryHeader h;
   h.model = scene.model;

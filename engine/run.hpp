@@ -29,8 +29,7 @@ struct RunResult {
   std::uint64_t steps = 0;  // steps completed
   std::uint64_t frames = 0; // frames written
   double wall_seconds = 0.0;
-  std::string report;                // a short human summary (silo runs)
-  std::vector<std::string> warnings; // start-up warnings (the time step)
+  std::string report;        // a short human summary (silo runs)
   double energy_worst = 0.0; // largest energy rise seen, in units of the balance's allowance
 };
 

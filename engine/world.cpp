@@ -30,21 +30,24 @@ void World::index_ids() {
   for (std::size_t k = 0; k < p_.size(); ++k) index_of_id_[p_.id[k]] = std::uint32_t(k);
 }
 
+double World::particle_kinetic(std::size_t i) const {
+  const double m = p_.mass[i], r = p_.radius[i];
+  return 0.5 * m * (p_.vx[i] * p_.vx[i] + p_.vz[i] * p_.vz[i]) +
+         0.5 * 0.4 * m * r * r * p_.w[i] * p_.w[i];
+}
+
 double World::kinetic_energy() const {
   double e = 0.0;
-  for (std::size_t i = 0; i < p_.size(); ++i) {
-    const double m = p_.mass[i], r = p_.radius[i];
-    e += 0.5 * m * (p_.vx[i] * p_.vx[i] + p_.vz[i] * p_.vz[i]) +
-         0.5 * 0.4 * m * r * r * p_.w[i] * p_.w[i];
-  }
+  for (std::size_t i = 0; i < p_.size(); ++i) e += particle_kinetic(i);
   return e;
 }
 
 double World::particle_energy(std::size_t i) const {
-  const double m = p_.mass[i], r = p_.radius[i];
-  return 0.5 * m * (p_.vx[i] * p_.vx[i] + p_.vz[i] * p_.vz[i]) +
-         0.5 * 0.4 * m * r * r * p_.w[i] * p_.w[i] -
-         m * (config_.gravity.x * p_.x[i] + config_.gravity.z * p_.z[i]);
+  return particle_kinetic(i) + particle_gravitational(i);
+}
+
+double World::particle_gravitational(std::size_t i) const {
+  return -(p_.mass[i] * (config_.gravity.x * p_.x[i] + config_.gravity.z * p_.z[i]));
 }
 
 double World::elastic_energy(std::size_t only) const {
@@ -59,8 +62,7 @@ double World::elastic_energy(std::size_t only) const {
 Energy World::energy() const {
   Energy e;
   e.kinetic = kinetic_energy();
-  for (std::size_t i = 0; i < p_.size(); ++i)
-    e.gravitational -= p_.mass[i] * (config_.gravity.x * p_.x[i] + config_.gravity.z * p_.z[i]);
+  for (std::size_t i = 0; i < p_.size(); ++i) e.gravitational += particle_gravitational(i);
   e.elastic = elastic_energy();
   return e;
 }

@@ -120,6 +120,8 @@ private:
   // Kinetic + gravitational energy of particle i, and with only = i the elastic energy of its
   // contacts (everything else when only is SIZE_MAX).
   double particle_energy(std::size_t i) const;
+  double particle_kinetic(std::size_t i) const;
+  double particle_gravitational(std::size_t i) const; // -m g.x
   double elastic_energy(std::size_t only = SIZE_MAX) const;
   bool needs_rebuild() const;
   StepFailure compute_forces(bool update_shear);
