@@ -15,13 +15,14 @@ class ContactList {
 public:
   // Replaces the candidates by new_keys (sorted, unique), keeping the shear of every key that
   // is in both lists; index_of_id maps a stable id to its memory index.
+  // spatial: the quasi-2D model, whose shear has a y component too.
   void rebuild(const std::vector<std::uint64_t>& new_keys,
-               std::span<const std::uint32_t> index_of_id);
+               std::span<const std::uint32_t> index_of_id, bool spatial = false);
 
   // Updates the memory indices after the particles were permuted.
   void remap(std::span<const std::uint32_t> index_of_id);
 
-  PairListView view() { return {i_, j_, sx_, sz_}; }
+  PairListView view() { return {i_, j_, sx_, sz_, sy_}; }
   void save(std::FILE* f) const;
   void load(std::FILE* f); // call remap() afterwards
   std::size_t size() const { return key_.size(); }
@@ -31,7 +32,7 @@ public:
 private:
   std::vector<std::uint64_t> key_;
   std::vector<std::uint32_t> i_, j_;
-  std::vector<double> sx_, sz_;
+  std::vector<double> sx_, sz_, sy_; // sy_: quasi-2D only (empty when planar)
 };
 
 } // namespace silo

@@ -21,6 +21,7 @@
 #include "stability.hpp"
 #include "state_io.hpp"
 #include "trajectory.hpp"
+#include "wall_geometry.hpp"
 
 namespace silo {
 
@@ -103,9 +104,29 @@ private:
     radii_.resize(q_.particles);
     for (auto& r : radii_) r = 0.5 * d_ * (p > 0 ? rng_.uniform(1 - p, 1 + p) : 1.0);
   }
-  Vec2 insert_velocity() {
-    return {q_.insert_velocity.x + rng_.uniform(-q_.insert_noise, q_.insert_noise),
-            q_.insert_velocity.z + rng_.uniform(-q_.insert_noise, q_.insert_noise)};
+  // The insertion velocity with its noise (quasi2d: vy noise too, drawn after the others).
+  Vec3 insert_velocity() {
+    Vec3 v{q_.insert_velocity.x + rng_.uniform(-q_.insert_noise, q_.insert_noise), 0.0,
+           q_.insert_velocity.z + rng_.uniform(-q_.insert_noise, q_.insert_noise)};
+    if (s_.quasi2d()) v.y = rng_.uniform(-q_.insert_noise, q_.insert_noise);
+    return v;
+  }
+  // quasi2d: a random y with the sphere of radius r inside the box; planar: 0 (no draw).
+  double insert_y(double r) {
+    if (!s_.quasi2d()) return 0.0;
+    const double room = 0.5 * s_.depth() - r;
+    return room > 0.0 ? rng_.uniform(-room, room) : 0.0;
+  }
+  // The walls after the opening: the side walls, the bottom on both sides of the outlet
+  // (segments whose ends are the outlet edges) and, quasi2d, the front and back walls.
+  std::vector<Wall> open_walls() const {
+    const double a = 0.5 * (width_ - outlet_), b = 0.5 * (width_ + outlet_);
+    std::vector<Wall> walls{world_.walls()[0], world_.walls()[1]};
+    walls.push_back({Wall::Kind::segment, {}, {}, {0.0, 0.0}, {a, 0.0}});
+    walls.push_back({Wall::Kind::segment, {}, {}, {b, 0.0}, {width_, 0.0}});
+    if (s_.quasi2d())
+      walls.push_back(front_wall(s_.depth())), walls.push_back(back_wall(s_.depth()));
+    return walls;
   }
   double highest() const {
     double z = 0.0;
@@ -240,7 +261,9 @@ void SiloRun::insert_batch() {
     grid[c].push_back(std::uint32_t(placed.size()));
     placed.push_back(pos);
     radii.push_back(r);
-    world_.add_particle(id, pos, insert_velocity(), 0.0, r, sphere_mass(r, s_.material.density));
+    const double y = insert_y(r);
+    world_.add_particle(id, {pos.x, y, pos.z}, insert_velocity(), {}, r,
+                        sphere_mass(r, s_.material.density));
     inserted_at(pos.z);
   }
   ++st_.batch;
@@ -252,12 +275,7 @@ void SiloRun::insert_batch() {
 }
 
 void SiloRun::open_outlet() {
-  const double a = 0.5 * (width_ - outlet_), b = 0.5 * (width_ + outlet_);
-  auto walls = world_.walls();
-  walls.resize(2);
-  walls.push_back({Wall::Kind::segment, {}, {}, {0.0, 0.0}, {a, 0.0}});
-  walls.push_back({Wall::Kind::segment, {}, {}, {b, 0.0}, {width_, 0.0}});
-  world_.set_walls(walls);
+  world_.set_walls(open_walls());
   world_.track_wall_forces({0, 1});
   st_.opened_step = world_.step_count();
   event(Event::Kind::outlet_opened, outlet_, {});
@@ -285,7 +303,8 @@ void SiloRun::reinsert(std::size_t i, double z_top, std::vector<std::uint32_t>& 
     if (free) break;
     if (tries % 100 == 0) z += d_;
   }
-  world_.place(i, pos, insert_velocity(), 0.0);
+  const double y = insert_y(r);
+  world_.place(i, {pos.x, y, pos.z}, insert_velocity(), {});
   inserted_at(pos.z);
   const std::uint32_t id = world_.particles().id[i];
   exited_[id] = 0;
@@ -310,7 +329,7 @@ void SiloRun::remove_arch() {
   // Distinct places below the base, at rest, 1.5 d apart: at least (drop + 1) d down.
   for (std::size_t k = 0; k < idx.size(); ++k) {
     const Vec2 pos{cx, -(q_.reinsert_drop_d + 1.0 + 1.5 * double(k)) * d_};
-    world_.place(idx[k], pos, {0.0, 0.0}, 0.0);
+    world_.place(idx[k], {pos.x, 0.0, pos.z}, {}, {});
     exited_[p.id[idx[k]]] = 1; // moved, not exited: never counted as an exit
     ids.push_back(p.id[idx[k]]);
     if (q_.count_collisions) eng_teleported_.push_back(p.id[idx[k]]);
@@ -366,7 +385,8 @@ void SiloRun::count_collisions() {
   std::vector<std::uint64_t> now;
   for (std::size_t k = 0; k < list.size(); ++k) {
     const std::uint32_t i = a[k], j = b[k];
-    if (in_contact(p.x[i] - p.x[j], p.z[i] - p.z[j], p.radius[i] + p.radius[j]))
+    const double dx = p.x[i] - p.x[j], dz = p.z[i] - p.z[j], rs = p.radius[i] + p.radius[j];
+    if (p.spatial ? in_contact(dx, p.y[i] - p.y[j], dz, rs) : in_contact(dx, dz, rs))
       now.push_back(pair_key(p.id[i], p.id[j]));
   }
   std::sort(now.begin(), now.end());
@@ -380,7 +400,13 @@ void SiloRun::count_collisions() {
           std::binary_search(eng_teleported_.begin(), eng_teleported_.end(), ib))
         continue;
       const std::size_t i = world_.index_of(ia), j = world_.index_of(ib);
-      const Point c = contact_point(p.x[i], p.z[i], p.radius[i], p.x[j], p.z[j], p.radius[j]);
+      const Point c =
+          p.spatial ? [&] {
+            const Point3 c3 = contact_point(p.x[i], p.y[i], p.z[i], p.radius[i], p.x[j], p.y[j],
+                                            p.z[j], p.radius[j]);
+            return Point{c3.x, c3.z};
+          }()
+                    : contact_point(p.x[i], p.z[i], p.radius[i], p.x[j], p.z[j], p.radius[j]);
       if (c.x >= x0 && c.x <= x1 && c.z >= 0.0 && c.z <= D)
         eng_collisions_.push_back(world_.time());
     }
@@ -663,11 +689,14 @@ void SiloRun::load_state(const std::string& path, bool packing) {
     get_vec(f, pending);
     std::uint64_t offsets[2];
     if (std::fread(offsets, sizeof offsets, 1, f) != 1) throw std::runtime_error("truncated");
-    world_.load(f);
-    if (packing) world_.force_rebuild(); // the scene may use another skin
     if (packing) {
       const Scene old = parse_scene(std::string(text.begin(), text.end()), path);
       const SiloSpec& o = old.silo;
+      if (old.model != s_.model || (s_.quasi2d() && old.depth_d != s_.depth_d))
+        throw SceneError(path + ": the packing was made with model = \"" + old.model + "\"" +
+                         (old.quasi2d() ? " and depth_d = " + std::to_string(old.depth_d) : "") +
+                         "; this scene has model = \"" + s_.model +
+                         "\" (the model and the depth must match)");
       if (o.particles != q_.particles || o.diameter != q_.diameter ||
           o.polydispersity != q_.polydispersity || o.width_d != q_.width_d ||
           o.height_d != q_.height_d)
@@ -677,6 +706,10 @@ void SiloRun::load_state(const std::string& path, bool packing) {
             "polydispersity of its own; this scene differs in one of them (only "
             "the outlet, friction, restitution, time step, seed and recording may "
             "change after settling)");
+    }
+    world_.load(f);
+    if (packing) {
+      world_.force_rebuild(); // the scene may use another skin
       // A settled packing starts the protocol at the opening: only the state of the grains.
       st_ = State{};
       st_.phase = settle;

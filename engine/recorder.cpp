@@ -14,14 +14,20 @@ Frame capture(const World& world) {
   f.time = world.time();
   const std::size_t n = p.size();
   f.id.resize(n);
-  for (auto* v : {&f.x, &f.z, &f.vx, &f.vz, &f.w, &f.fx, &f.fz, &f.t}) v->resize(n);
+  f.resize(n, p.spatial, true);
   for (std::size_t j = 0; j < n; ++j) {
-    const std::size_t k = world.index_of(std::uint32_t(j));
     f.id[j] = std::uint32_t(j);
-    f.x[j] = p.x[k], f.z[j] = p.z[k], f.vx[j] = p.vx[k], f.vz[j] = p.vz[k], f.w[j] = p.w[k];
-    f.fx[j] = p.fx[k], f.fz[j] = p.fz[k], f.t[j] = p.t[k];
+    copy_particle(p, world.index_of(std::uint32_t(j)), f, j, true);
   }
   return f;
+}
+
+void copy_particle(const Particles& p, std::size_t k, Frame& f, std::size_t j, bool forces) {
+  f.x[j] = p.x[k], f.z[j] = p.z[k], f.vx[j] = p.vx[k], f.vz[j] = p.vz[k], f.w[j] = p.w[k];
+  if (forces) f.fx[j] = p.fx[k], f.fz[j] = p.fz[k], f.t[j] = p.t[k];
+  if (!p.spatial) return;
+  f.y[j] = p.y[k], f.vy[j] = p.vy[k], f.wx[j] = p.wx[k], f.wz[j] = p.wz[k];
+  if (forces) f.fy[j] = p.fy[k], f.tx[j] = p.tx[k], f.tz[j] = p.tz[k];
 }
 
 Precision storage_precision(const Scene& s, double diameter) {

@@ -11,6 +11,8 @@
 namespace silo {
 
 Frame capture(const World& world);
+// Particle k (memory index) into slot j of a frame sized for it (Frame::resize).
+void copy_particle(const Particles& p, std::size_t k, Frame& f, std::size_t j, bool forces);
 
 // The same for the particles whose memory index passes `keep` (a region of interest), into
 // a frame whose storage is reused from call to call; forces only when asked for.
@@ -83,13 +85,8 @@ template <class Keep> void capture_if(const World& world, Keep keep, bool forces
     if (keep(k)) f.id.push_back(p.id[k]);
   std::sort(f.id.begin(), f.id.end());
   const std::size_t n = f.id.size();
-  for (auto* v : {&f.x, &f.z, &f.vx, &f.vz, &f.w}) v->resize(n);
-  for (auto* v : {&f.fx, &f.fz, &f.t}) v->resize(forces ? n : 0);
-  for (std::size_t j = 0; j < n; ++j) {
-    const std::size_t k = world.index_of(f.id[j]);
-    f.x[j] = p.x[k], f.z[j] = p.z[k], f.vx[j] = p.vx[k], f.vz[j] = p.vz[k], f.w[j] = p.w[k];
-    if (forces) f.fx[j] = p.fx[k], f.fz[j] = p.fz[k], f.t[j] = p.t[k];
-  }
+  f.resize(n, p.spatial, forces);
+  for (std::size_t j = 0; j < n; ++j) copy_particle(p, world.index_of(f.id[j]), f, j, forces);
 }
 
 } // namespace silo

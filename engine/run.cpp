@@ -9,10 +9,11 @@ namespace silo {
 
 World make_world(const Scene& s) {
   Particles p;
+  p.spatial = s.quasi2d();
   for (std::size_t k = 0; k < s.particles.size(); ++k) {
     const auto& ps = s.particles[k];
     const double r = 0.5 * ps.diameter;
-    p.add(std::uint32_t(k), ps.position.x, ps.position.z, ps.velocity.x, ps.velocity.z, ps.omega, r,
+    p.add(std::uint32_t(k), ps.position3(), ps.velocity3(), ps.omega3(), r,
           sphere_mass(r, s.material.density));
   }
   WorldConfig c;
@@ -28,7 +29,7 @@ World make_world(const Scene& s) {
   c.simd = s.simd;
   c.max_overlap_ratio =
       s.max_overlap_ratio > 0.0 ? s.max_overlap_ratio : assess(s, fastest_speed(s)).overlap_limit;
-  return World(std::move(p), s.walls, c);
+  return World(std::move(p), s.all_walls(), c);
 }
 
 RunResult run_scene(const Scene& scene, const RunHooks& hooks) {

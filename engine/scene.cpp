@@ -146,6 +146,26 @@ public:
     return v;
   }
 
+  // [x, y, z] (the quasi-2D model's vectors).
+  Vec3 vec3(const toml::table& t, const std::string& path, const char* key, Vec3 def,
+            bool required = false) {
+    const toml::node* n = t.get(key);
+    if (!n) {
+      if (required) fail(&t, join(path, key), "", "missing; required: [x, y, z] (model quasi2d)");
+      return def;
+    }
+    const toml::array* a = n->as_array();
+    if (!a || a->size() != 3 || !(*a)[0].is_number() || !(*a)[1].is_number() ||
+        !(*a)[2].is_number())
+      fail(n, join(path, key), text(*n),
+           "must be an array of three numbers [x, y, z] (model = \"quasi2d\")");
+    Vec3 v{(*a)[0].value<double>().value(), (*a)[1].value<double>().value(),
+           (*a)[2].value<double>().value()};
+    if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z))
+      fail(n, join(path, key), text(*n), "must be finite");
+    return v;
+  }
+
   const std::string& name() const { return name_; }
 
 private:
@@ -225,12 +245,17 @@ Scene parse_scene(const std::string& text, const std::string& name) {
   Scene s;
   s.file = name;
   p.keys(root, "",
-         {"model", "material", "contact", "time", "gravity", "output", "neighbour", "kernels",
-          "checks", "particles", "walls", "silo", "protocol", "record"});
-  s.model = p.string(root, "", "model", s.model);
-  if (s.model != "planar")
-    p.fail(root.get("model"), "model", "\"" + s.model + "\"",
-           "must be \"planar\" (the quasi-2D model is not built yet)");
+         {"model", "depth_d", "material", "contact", "time", "gravity", "output", "neighbour",
+          "kernels", "checks", "particles", "walls", "silo", "protocol", "record"});
+  // Silo scenes reproduce the reference set-up (spheres between front and back walls);
+  // explicit scenes are planar unless they say otherwise.
+  s.model = p.string(root, "", "model", root.get("silo") ? "quasi2d" : s.model);
+  if (s.model != "planar" && s.model != "quasi2d")
+    p.fail(root.get("model"), "model", "\"" + s.model + "\"", "must be \"planar\" or \"quasi2d\"");
+  s.depth_d = p.number(root, "", "depth_d", s.depth_d, Range{1.0, 1e6});
+  if (root.get("depth_d") && !s.quasi2d())
+    p.fail(root.get("depth_d"), "depth_d", Parser::text(*root.get("depth_d")),
+           "only with model = \"quasi2d\" (the planar model has no front and back walls)");
 
   if (auto* m = p.table(root, "", "material")) {
     p.keys(*m, "material",
@@ -329,9 +354,18 @@ Scene parse_scene(const std::string& text, const std::string& name) {
       ParticleSpec ps;
       if (!t.get("diameter")) p.fail(&t, path + ".diameter", "", "missing; required: > 0 (m)");
       ps.diameter = p.number(t, path, "diameter", 0.0, positive);
-      ps.position = p.vec2(t, path, "position", {}, true);
-      ps.velocity = p.vec2(t, path, "velocity", {});
-      ps.omega = p.number(t, path, "omega", 0.0, any_real);
+      if (s.quasi2d()) {
+        const Vec3 x = p.vec3(t, path, "position", {}, true);
+        const Vec3 v = p.vec3(t, path, "velocity", {});
+        const Vec3 w = p.vec3(t, path, "omega", {});
+        ps.position = {x.x, x.z}, ps.y = x.y;
+        ps.velocity = {v.x, v.z}, ps.vy = v.y;
+        ps.omega = w.y, ps.omega_x = w.x, ps.omega_z = w.z;
+      } else {
+        ps.position = p.vec2(t, path, "position", {}, true);
+        ps.velocity = p.vec2(t, path, "velocity", {});
+        ps.omega = p.number(t, path, "omega", 0.0, any_real);
+      }
       s.particles.push_back(ps);
     }
   }
@@ -400,6 +434,11 @@ void validate_silo(const Scene& s) {
          shortest(area) + " d^2 exceeds 0.8 W H = " + shortest(capacity) +
          " d^2; this silo takes at most " + std::to_string(std::uint64_t(capacity / each)) +
          " particles");
+  if (s.quasi2d() && s.depth_d < 1.0 + o.polydispersity)
+    fail("depth_d = " + shortest(s.depth_d) +
+         ": must be at least 1 + silo.polydispersity = " + shortest(1.0 + o.polydispersity) +
+         " (the largest sphere must fit between the front and "
+         "back walls)");
   if (o.fill_batches > o.particles)
     fail("protocol.fill_batches = " + std::to_string(o.fill_batches) +
          ": must be at most silo.particles = " + std::to_string(o.particles));
@@ -418,13 +457,17 @@ void validate(const Scene& s) {
   auto fail = [&](const std::string& what) { throw SceneError(s.file + ": " + what); };
   if (!(s.dt > 0.0) || !std::isfinite(s.dt)) fail("time.dt = " + shortest(s.dt) + ": must be > 0");
   if (s.every_steps < 1) fail("output.every_steps = 0: must be an integer >= 1");
+  if (s.quasi2d() && !(s.depth_d >= 1.0 && s.depth_d <= 1e6))
+    fail("depth_d = " + shortest(s.depth_d) + ": must be in [1, 1e6] (diameters)");
   if (s.is_silo) validate_silo(s);
   if (s.particles.empty()) return;
-  // Initial overlaps: pairs (through the cell grid) and walls.
-  std::vector<double> x, z, r;
+  // Initial overlaps: pairs (through the cell grid, in x-z: candidates for the 3-D distance)
+  // and walls (quasi2d: the front and back walls too).
+  std::vector<double> x, y, z, r;
   std::vector<std::uint32_t> id;
   for (std::size_t k = 0; k < s.particles.size(); ++k) {
     x.push_back(s.particles[k].position.x);
+    y.push_back(s.particles[k].y);
     z.push_back(s.particles[k].position.z);
     r.push_back(0.5 * s.particles[k].diameter);
     id.push_back(std::uint32_t(k));
@@ -438,7 +481,9 @@ void validate(const Scene& s) {
   std::sort(keys.begin(), keys.end());
   for (auto key : keys) {
     const auto i = std::size_t(key >> 32), j = std::size_t(key & 0xffffffffu);
-    const double dist = std::hypot(x[i] - x[j], z[i] - z[j]);
+    const double dy = y[i] - y[j];
+    const double dist =
+        std::sqrt((x[i] - x[j]) * (x[i] - x[j]) + dy * dy + (z[i] - z[j]) * (z[i] - z[j]));
     const double overlap = r[i] + r[j] - dist;
     const double ratio = overlap / std::min(r[i], r[j]);
     if (ratio > s.initial_overlap_max)
@@ -447,19 +492,38 @@ void validate(const Scene& s) {
            " of the smaller radius: allowed at most checks.initial_overlap_max = " +
            shortest(s.initial_overlap_max));
   }
-  for (std::size_t w = 0; w < s.walls.size(); ++w) {
-    const Wall& wall = s.walls[w];
+  const std::vector<Wall> walls = s.all_walls();
+  for (std::size_t w = 0; w < walls.size(); ++w) {
+    const Wall& wall = walls[w];
+    const std::string name =
+        w < s.walls.size() ? "walls[" + std::to_string(w) + "]"
+        : w == s.walls.size()
+            ? "the front wall (y = -depth/2 = " + shortest(-0.5 * s.depth()) + " m)"
+            : "the back wall (y = depth/2 = " + shortest(0.5 * s.depth()) + " m)";
     for (std::size_t k = 0; k < x.size(); ++k) {
-      const double dist = wall_contact(wall, Vec2{x[k], z[k]}).r;
+      const double dist = wall_contact(wall, Vec3{x[k], y[k], z[k]}).r;
       const double ratio = (r[k] - dist) / r[k];
       if (ratio > s.initial_overlap_max)
-        fail("particles[" + std::to_string(k) + "] overlaps walls[" + std::to_string(w) + "] by " +
+        fail("particles[" + std::to_string(k) + "] overlaps " + name + " by " +
              shortest(r[k] - dist) + " m = " + shortest(ratio) +
              " of its radius: allowed at most checks.initial_overlap_max = " +
              shortest(s.initial_overlap_max) +
              (dist <= 0.0 ? " (its centre is behind the wall)" : ""));
     }
   }
+}
+
+double Scene::depth() const {
+  if (is_silo) return depth_d * silo.diameter;
+  double dmax = 0.0;
+  for (const auto& p : particles) dmax = std::max(dmax, p.diameter);
+  return depth_d * dmax;
+}
+
+std::vector<Wall> Scene::all_walls() const {
+  std::vector<Wall> w = walls;
+  if (quasi2d()) w.push_back(front_wall(depth())), w.push_back(back_wall(depth()));
+  return w;
 }
 
 double Scene::resolved_skin() const {
@@ -479,7 +543,13 @@ std::string Scene::resolved_toml() const {
     s.append(fmt(v.x)).append(", ").append(fmt(v.z)).append("]");
     return s;
   };
+  auto v3 = [](Vec3 v) {
+    std::string s = "[";
+    s.append(fmt(v.x)).append(", ").append(fmt(v.y)).append(", ").append(fmt(v.z)).append("]");
+    return s;
+  };
   o << "model = \"" << model << "\"\n";
+  if (quasi2d()) o << "depth_d = " << fmt(depth_d) << "\n";
   o << "[material]\ndensity = " << fmt(material.density)
     << "\nyoungs_modulus = " << fmt(material.youngs_modulus)
     << "\npoisson_ratio = " << fmt(material.poisson_ratio)
@@ -530,9 +600,14 @@ std::string Scene::resolved_toml() const {
       << "\njanssen_every_steps = " << q.janssen_every_steps
       << "\ncount_collisions = " << (q.count_collisions ? "true" : "false") << "\n";
   }
-  for (const auto& p : particles)
-    o << "[[particles]]\ndiameter = " << fmt(p.diameter) << "\nposition = " << v2(p.position)
-      << "\nvelocity = " << v2(p.velocity) << "\nomega = " << fmt(p.omega) << "\n";
+  for (const auto& p : particles) {
+    if (quasi2d())
+      o << "[[particles]]\ndiameter = " << fmt(p.diameter) << "\nposition = " << v3(p.position3())
+        << "\nvelocity = " << v3(p.velocity3()) << "\nomega = " << v3(p.omega3()) << "\n";
+    else
+      o << "[[particles]]\ndiameter = " << fmt(p.diameter) << "\nposition = " << v2(p.position)
+        << "\nvelocity = " << v2(p.velocity) << "\nomega = " << fmt(p.omega) << "\n";
+  }
   for (const auto& w : walls) {
     if (w.kind == Wall::Kind::plane)
       o << "[[walls]]\ntype = \"plane\"\npoint = " << v2(w.p) << "\nnormal = " << v2(w.n) << "\n";

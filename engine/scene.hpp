@@ -22,6 +22,11 @@ struct ParticleSpec {
   Vec2 position;         // m
   Vec2 velocity;         // m/s
   double omega = 0.0;    // rad/s, y component (LIGGGHTS' omegay)
+  // The quasi-2D model's other components (0 in the planar model).
+  double y = 0.0, vy = 0.0, omega_x = 0.0, omega_z = 0.0;
+  Vec3 position3() const { return {position.x, y, position.z}; }
+  Vec3 velocity3() const { return {velocity.x, vy, velocity.z}; }
+  Vec3 omega3() const { return {omega_x, omega, omega_z}; }
 };
 
 // The silo of the reference study and its protocol (SPEC sections 1 and 4). Geometry in
@@ -61,8 +66,9 @@ struct SiloSpec {
 };
 
 struct Scene {
-  std::string file; // where it came from ("" for a built-in scene)
-  std::string model = "planar";
+  std::string file;             // where it came from ("" for a built-in scene)
+  std::string model = "planar"; // "planar" or "quasi2d" (silo scenes: "quasi2d")
+  double depth_d = 1.1;         // quasi2d: the box depth, in d (explicit: the largest diameter)
   Material material;
   bool limit_force = false;
   bool tangential_damping = true;
@@ -101,6 +107,11 @@ struct Scene {
 
   // The scene after defaults and overrides, as TOML text (stored in the trajectory header).
   std::string resolved_toml() const;
+  bool quasi2d() const { return model == "quasi2d"; }
+  // quasi2d: the distance between the front and back walls (m).
+  double depth() const;
+  // The walls of the run: the scene's, then (quasi2d) the front and back walls.
+  std::vector<Wall> all_walls() const;
   bool lossless() const { return precision == "lossless" || (precision.empty() && !is_silo); }
   // The neighbour skin in m (the default when none is given).
   double resolved_skin() const;

@@ -29,6 +29,7 @@ silo::Scene default_scene() {
   silo::Scene s;
   s.file = "(built-in quick reference scene)";
   s.is_silo = true;
+  s.model = "quasi2d"; // the reference set-up: spheres between front and back walls
   s.out_dir = "runs/quick";
   return s;
 }
@@ -36,13 +37,15 @@ silo::Scene default_scene() {
 } // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"silo_run: a planar Hertz-Mindlin DEM engine and the silo discharge protocol.\n"
-               "Without a scene it runs the quick reference silo (D = 6 d, mu = 0.5) into "
-               "runs/quick. See README.md and docs/scene-format.md."};
+  CLI::App app{
+      "silo_run: a planar and quasi-2D Hertz-Mindlin DEM engine and the silo discharge protocol.\n"
+      "Without a scene it runs the quick reference silo (D = 6 d, mu = 0.5) into "
+      "runs/quick. See README.md and docs/scene-format.md."};
   std::string scene_file;
   std::optional<std::uint64_t> steps, every, particles, seed, checkpoint_every, interrupt_at;
   std::optional<double> dt, outlet, friction;
-  std::optional<std::string> out, resume, save_packing, from_packing;
+  std::optional<std::string> out, resume, save_packing, from_packing, model;
+  std::optional<double> depth;
   bool quiet = false;
   app.add_option("scene", scene_file, "scene file (TOML, docs/scene-format.md); none: built-in");
   app.add_option("--dt", dt, "time step in s (overrides time.dt)");
@@ -51,6 +54,9 @@ int main(int argc, char** argv) {
                  "path (overrides output.trajectory)");
   app.add_option("--steps", steps, "explicit scenes: number of steps (overrides time.steps)");
   app.add_option("--every", every, "explicit scenes: record every N steps (output.every_steps)");
+  app.add_option("--model", model,
+                 "planar or quasi2d (overrides model; silo scenes default to quasi2d)");
+  app.add_option("--depth", depth, "quasi2d: box depth in diameters (overrides depth_d)");
   app.add_option("--outlet", outlet, "silo: outlet width D in particle diameters (silo.outlet_d)");
   app.add_option("--friction", friction, "friction coefficient mu (material.friction)");
   app.add_option("--particles", particles, "silo: number of particles N (silo.particles)");
@@ -92,6 +98,18 @@ int main(int argc, char** argv) {
       if (!ok) throw silo::SceneError(what);
     };
     if (steps) scene.steps = *steps;
+    if (model) {
+      check(*model == "planar" || *model == "quasi2d",
+            "--model = " + *model + ": must be planar or quasi2d");
+      check(scene.particles.empty() || *model == scene.model,
+            "--model = " + *model + ": an explicit scene's particles are given for model = " +
+                scene.model + "; change the scene file instead");
+      scene.model = *model;
+    }
+    if (depth) {
+      check(scene.quasi2d(), "--depth: only with the quasi2d model (--model quasi2d)");
+      scene.depth_d = *depth;
+    }
     if (outlet) {
       check(*outlet > 0, "--outlet = " + std::to_string(*outlet) + ": must be > 0 (diameters)");
       scene.silo.outlet_d = *outlet;
@@ -125,15 +143,20 @@ int main(int argc, char** argv) {
     std::signal(SIGTERM, on_signal);
     if (scene.is_silo) {
       const auto& q = scene.silo;
-      std::printf("silo_run: %s\n  silo W = %g d, H = %g d, outlet D = %g d, N = %u, d = %g m, "
-                  "mu = %g, e = %g, dt = %g s, seed = %llu\n  warm-up %llu steps, %llu consecutive "
-                  "frames (stride %llu), %llu average frames every %llu steps -> %s/\n",
-                  scene.file.c_str(), q.width_d, q.height_d, q.outlet_d, q.particles, q.diameter,
-                  scene.material.friction, scene.material.restitution, scene.dt,
-                  (unsigned long long)q.seed, (unsigned long long)q.warmup_steps,
-                  (unsigned long long)q.consecutive_frames, (unsigned long long)q.stride_steps,
-                  (unsigned long long)q.average_frames, (unsigned long long)q.average_every_steps,
-                  scene.out_dir.c_str());
+      char depth_buf[64] = "";
+      if (scene.quasi2d())
+        std::snprintf(depth_buf, sizeof depth_buf, " (depth %g d)", scene.depth_d);
+      const std::string depth_text = depth_buf;
+      std::printf(
+          "silo_run: %s\n  model %s%s, silo W = %g d, H = %g d, outlet D = %g d, N = %u, d = %g m, "
+          "mu = %g, e = %g, dt = %g s, seed = %llu\n  warm-up %llu steps, %llu consecutive "
+          "frames (stride %llu), %llu average frames every %llu steps -> %s/\n",
+          scene.file.c_str(), scene.model.c_str(), depth_text.c_str(), q.width_d, q.height_d,
+          q.outlet_d, q.particles, q.diameter, scene.material.friction, scene.material.restitution,
+          scene.dt, (unsigned long long)q.seed, (unsigned long long)q.warmup_steps,
+          (unsigned long long)q.consecutive_frames, (unsigned long long)q.stride_steps,
+          (unsigned long long)q.average_frames, (unsigned long long)q.average_every_steps,
+          scene.out_dir.c_str());
       std::fflush(stdout);
       silo::SiloOptions o;
       o.stop = &stop_requested;

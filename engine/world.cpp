@@ -19,6 +19,7 @@ World::World(Particles particles, std::vector<Wall> walls, const WorldConfig& co
     : p_(std::move(particles)), walls_(std::move(walls)), config_(config) {
   wsx_.assign(walls_.size(), std::vector<double>(p_.size(), 0.0));
   wsz_.assign(walls_.size(), std::vector<double>(p_.size(), 0.0));
+  wsy_.assign(walls_.size(), std::vector<double>(p_.spatial ? p_.size() : 0, 0.0));
   for (double r : p_.radius) max_radius_ = std::max(max_radius_, r);
   index_ids();
 }
@@ -32,6 +33,9 @@ void World::index_ids() {
 
 double World::particle_kinetic(std::size_t i) const {
   const double m = p_.mass[i], r = p_.radius[i];
+  if (p_.spatial)
+    return 0.5 * m * (p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i]) +
+           0.5 * 0.4 * m * r * r * (p_.wx[i] * p_.wx[i] + p_.w[i] * p_.w[i] + p_.wz[i] * p_.wz[i]);
   return 0.5 * m * (p_.vx[i] * p_.vx[i] + p_.vz[i] * p_.vz[i]) +
          0.5 * 0.4 * m * r * r * p_.w[i] * p_.w[i];
 }
@@ -55,7 +59,7 @@ double World::elastic_energy(std::size_t only) const {
   const auto state = self.p_.state();
   double e = pair_elastic_energy(config_.pair_law, state, self.pairs_.view(), only);
   for (std::size_t w = 0; w < walls_.size(); ++w)
-    e += wall_elastic_energy(config_.wall_law, walls_[w], state, wsx_[w], wsz_[w], only);
+    e += wall_elastic_energy(config_.wall_law, walls_[w], state, self.wall_shear(w), only);
   return e;
 }
 
@@ -72,14 +76,20 @@ std::vector<std::uint8_t> World::touching() const {
   const auto pi = pairs_.first(), pj = pairs_.second();
   for (std::size_t k = 0; k < pi.size(); ++k) {
     const auto i = pi[k], j = pj[k];
-    if (in_contact(p_.x[i] - p_.x[j], p_.z[i] - p_.z[j], p_.radius[i] + p_.radius[j]))
+    const double dx = p_.x[i] - p_.x[j], dz = p_.z[i] - p_.z[j], rs = p_.radius[i] + p_.radius[j];
+    if (p_.spatial ? in_contact(dx, p_.y[i] - p_.y[j], dz, rs) : in_contact(dx, dz, rs))
       t[i] = t[j] = 1;
   }
   // Every particle (not the near lists: a particle placed since the last rebuild is missing
   // from them until the next force evaluation).
   for (const Wall& w : walls_)
-    for (std::size_t i = 0; i < p_.size(); ++i)
-      if (!t[i] && wall_touches(w, wall_contact(w, Vec2{p_.x[i], p_.z[i]}), p_.radius[i])) t[i] = 1;
+    for (std::size_t i = 0; i < p_.size(); ++i) {
+      if (t[i]) continue;
+      if (p_.spatial
+              ? wall_touches(w, wall_contact(w, Vec3{p_.x[i], p_.y[i], p_.z[i]}), p_.radius[i])
+              : wall_touches(w, wall_contact(w, Vec2{p_.x[i], p_.z[i]}), p_.radius[i]))
+        t[i] = 1;
+    }
   return t;
 }
 
@@ -93,7 +103,8 @@ bool World::needs_rebuild() const {
   for_ranges(p_.size(), [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
       const double dx = p_.x[i] - x_built_[i], dz = p_.z[i] - z_built_[i];
-      if (!(dx * dx + dz * dz <= limit)) { // also true for NaN
+      const double dy = p_.spatial ? p_.y[i] - y_built_[i] : 0.0;
+      if (!(dx * dx + dz * dz + dy * dy <= limit)) { // also true for NaN
         moved.store(true, std::memory_order_relaxed);
         return;
       }
@@ -118,11 +129,12 @@ void World::rebuild_neighbours() {
   keys_.clear();
   for (const auto& k : band_keys_) keys_.insert(keys_.end(), k.begin(), k.end());
   sort_pair_keys(keys_, index_of_id_.size(), sort_scratch_, sort_count_);
-  pairs_.rebuild(keys_, index_of_id_);
+  pairs_.rebuild(keys_, index_of_id_, p_.spatial);
   forget_separated(p_.state(), pairs_.view());
   pair_incidence(pairs_.first(), pairs_.second(), p_.size(), incidence_start_, slot_of_);
   x_built_ = p_.x;
   z_built_ = p_.z;
+  y_built_ = p_.y;
   force_rebuild_ = false;
   rebuild_wall_lists();
 }
@@ -130,7 +142,7 @@ void World::rebuild_neighbours() {
 void World::rebuild_wall_lists() {
   wall_near_.resize(walls_.size());
   for (std::size_t w = 0; w < walls_.size(); ++w)
-    wall_near_list(walls_[w], p_.state(), config_.skin, wall_near_[w], wsx_[w], wsz_[w],
+    wall_near_list(walls_[w], p_.state(), config_.skin, wall_near_[w], wall_shear(w),
                    tracked_force(w));
 }
 
@@ -143,7 +155,9 @@ std::span<double> World::tracked_force(std::size_t w) {
 StepFailure World::compute_forces(bool update_shear) {
   auto finite = [&](std::size_t i) {
     return std::isfinite(p_.x[i]) && std::isfinite(p_.z[i]) && std::isfinite(p_.vx[i]) &&
-           std::isfinite(p_.vz[i]) && std::isfinite(p_.w[i]);
+           std::isfinite(p_.vz[i]) && std::isfinite(p_.w[i]) &&
+           (!p_.spatial || (std::isfinite(p_.y[i]) && std::isfinite(p_.vy[i]) &&
+                            std::isfinite(p_.wx[i]) && std::isfinite(p_.wz[i])));
   };
   std::atomic<bool> bad{false};
   for_ranges(p_.size(), [&](std::size_t b, std::size_t e) {
@@ -167,8 +181,11 @@ StepFailure World::compute_forces(bool update_shear) {
   // the list (their statistics merged in chunk order), then every particle sums its pairs'
   // results in list order (the incidence lists), as the one-pass kernel would.
   const std::size_t np = pairs_.size(), n = p_.size();
-  slots_.resize(2 * np);
-  const PairResults res{slots_, slot_of_};
+  if (p_.spatial)
+    slots3_.resize(2 * np);
+  else
+    slots_.resize(2 * np);
+  const PairResults res{slots_, slot_of_, slots3_};
   const auto state = p_.state();
   const auto forces = p_.forces();
   const auto list = pairs_.view();
@@ -185,7 +202,10 @@ StepFailure World::compute_forces(bool update_shear) {
   ContactStats stats;
   for (std::size_t c = 0; c < nchunks; ++c) merge(stats, chunk_stats_[c]);
   for_ranges(n, [&](std::size_t b, std::size_t e) {
-    accumulate_pairs(incidence_start_, slots_, forces, b, e);
+    if (p_.spatial)
+      accumulate_pairs(incidence_start_, slots3_, forces, b, e);
+    else
+      accumulate_pairs(incidence_start_, slots_, forces, b, e);
   });
   for (std::size_t w = 0; w < walls_.size(); ++w) {
     const std::span<double> ox = tracked_force(w);
@@ -196,7 +216,7 @@ StepFailure World::compute_forces(bool update_shear) {
     for (std::size_t c = 0; c < wchunks; ++c) {
       const std::size_t b = c * chunk, e = std::min(near.size(), b + chunk);
       chunk_stats_[c] = wall_forces(config_.wall_law, walls_[w], state, near.subspan(b, e - b),
-                                    wsx_[w], wsz_[w], forces, config_.dt, update_shear, ox);
+                                    wall_shear(w), forces, config_.dt, update_shear, ox);
     }
     for (std::size_t c = 0; c < wchunks; ++c) merge(stats, chunk_stats_[c]);
   }
@@ -220,14 +240,16 @@ StepFailure World::setup_forces() {
 
 namespace {
 // The particles [b, e) of a state: what a thread integrates.
-PlanarState slice(const PlanarState& s, std::size_t b, std::size_t e) {
+ParticleState slice(const ParticleState& s, std::size_t b, std::size_t e) {
   const std::size_t n = e - b;
-  return {s.x.subspan(b, n), s.z.subspan(b, n),      s.vx.subspan(b, n),  s.vz.subspan(b, n),
-          s.w.subspan(b, n), s.radius.subspan(b, n), s.mass.subspan(b, n)};
+  auto part = [&](auto sp) { return sp.empty() ? sp : sp.subspan(b, n); }; // empty: planar
+  return {part(s.x),    part(s.z), part(s.vx), part(s.vz), part(s.w), part(s.radius),
+          part(s.mass), part(s.y), part(s.vy), part(s.wx), part(s.wz)};
 }
-PlanarForces slice(const PlanarForces& f, std::size_t b, std::size_t e) {
+ParticleForces slice(const ParticleForces& f, std::size_t b, std::size_t e) {
   const std::size_t n = e - b;
-  return {f.fx.subspan(b, n), f.fz.subspan(b, n), f.t.subspan(b, n)};
+  auto part = [&](std::span<double> sp) { return sp.empty() ? sp : sp.subspan(b, n); };
+  return {part(f.fx), part(f.fz), part(f.t), part(f.fy), part(f.tx), part(f.tz)};
 }
 } // namespace
 
@@ -258,20 +280,25 @@ void World::permute(std::span<const std::uint32_t> order) {
   };
   for (auto& v : wsx_) apply(v);
   for (auto& v : wsz_) apply(v);
+  if (p_.spatial)
+    for (auto& v : wsy_) apply(v);
   for (auto& v : wfx_) apply(v);
   if (x_built_.size() == order.size()) apply(x_built_), apply(z_built_);
+  if (p_.spatial && y_built_.size() == order.size()) apply(y_built_);
   for (std::size_t k = 0; k < p_.size(); ++k) index_of_id_[p_.id[k]] = std::uint32_t(k);
   pairs_.remap(index_of_id_);
   pair_incidence(pairs_.first(), pairs_.second(), p_.size(), incidence_start_, slot_of_);
   if (wall_near_.size() == walls_.size()) rebuild_wall_lists(); // memory indices changed
 }
 
-std::size_t World::add_particle(std::uint32_t id, Vec2 x, Vec2 v, double w, double radius,
+std::size_t World::add_particle(std::uint32_t id, Vec3 x, Vec3 v, Vec3 w, double radius,
                                 double mass) {
-  p_.add(id, x.x, x.z, v.x, v.z, w, radius, mass);
+  p_.add(id, x, v, w, radius, mass);
   external_work_ += particle_energy(p_.size() - 1); // placed apart from every other
   for (auto& s : wsx_) s.push_back(0.0);
   for (auto& s : wsz_) s.push_back(0.0);
+  if (p_.spatial)
+    for (auto& s : wsy_) s.push_back(0.0);
   for (auto& s : wfx_) s.push_back(0.0);
   if (index_of_id_.size() <= id) index_of_id_.resize(std::size_t(id) + 1, 0);
   index_of_id_[id] = std::uint32_t(p_.size() - 1);
@@ -280,13 +307,17 @@ std::size_t World::add_particle(std::uint32_t id, Vec2 x, Vec2 v, double w, doub
   return p_.size() - 1;
 }
 
-void World::place(std::size_t i, Vec2 x, Vec2 v, double w) {
+void World::place(std::size_t i, Vec3 x, Vec3 v, Vec3 w) {
   // The energy it takes along (its contacts' springs included) and brings to a place where
   // it touches nothing.
   external_work_ -= particle_energy(i) + elastic_energy(i);
-  p_.x[i] = x.x, p_.z[i] = x.z, p_.vx[i] = v.x, p_.vz[i] = v.z, p_.w[i] = w;
+  p_.x[i] = x.x, p_.z[i] = x.z, p_.vx[i] = v.x, p_.vz[i] = v.z, p_.w[i] = w.y;
+  if (p_.spatial) p_.y[i] = x.y, p_.vy[i] = v.y, p_.wx[i] = w.x, p_.wz[i] = w.z;
   external_work_ += particle_energy(i);
-  for (std::size_t k = 0; k < walls_.size(); ++k) wsx_[k][i] = 0.0, wsz_[k][i] = 0.0;
+  for (std::size_t k = 0; k < walls_.size(); ++k) {
+    wsx_[k][i] = 0.0, wsz_[k][i] = 0.0;
+    if (p_.spatial) wsy_[k][i] = 0.0;
+  }
   // Its pair histories go with the forced rebuild: old partners leave the candidate list or,
   // no longer overlapping, are zeroed by forget_separated.
   force_rebuild_ = true;
@@ -295,12 +326,13 @@ void World::place(std::size_t i, Vec2 x, Vec2 v, double w) {
 void World::set_walls(std::vector<Wall> walls) {
   const auto state = p_.state();
   for (std::size_t w = 0; w < walls_.size(); ++w)
-    external_work_ -= wall_elastic_energy(config_.wall_law, walls_[w], state, wsx_[w], wsz_[w]);
+    external_work_ -= wall_elastic_energy(config_.wall_law, walls_[w], state, wall_shear(w));
   walls_ = std::move(walls);
   wsx_.assign(walls_.size(), std::vector<double>(p_.size(), 0.0));
   wsz_.assign(walls_.size(), std::vector<double>(p_.size(), 0.0));
+  wsy_.assign(walls_.size(), std::vector<double>(p_.spatial ? p_.size() : 0, 0.0));
   for (std::size_t w = 0; w < walls_.size(); ++w)
-    external_work_ += wall_elastic_energy(config_.wall_law, walls_[w], state, wsx_[w], wsz_[w]);
+    external_work_ += wall_elastic_energy(config_.wall_law, walls_[w], state, wall_shear(w));
   rebuild_wall_lists(); // from the present positions: valid until the next rebuild
 }
 
@@ -311,23 +343,24 @@ void World::track_wall_forces(std::vector<std::size_t> walls) {
 
 void World::save(std::FILE* f) const {
   put_vec(f, p_.id);
-  for (const auto* v : {&p_.x, &p_.z, &p_.vx, &p_.vz, &p_.w, &p_.radius, &p_.mass, &p_.fx, &p_.fz,
-                        &p_.t, &x_built_, &z_built_})
-    put_vec(f, *v);
+  for (const auto* v : const_cast<Particles&>(p_).arrays()) put_vec(f, *v);
+  for (const auto* v : {&x_built_, &z_built_, &y_built_}) put_vec(f, *v);
   pairs_.save(f);
   const std::uint64_t nw = walls_.size();
   std::fwrite(&nw, sizeof nw, 1, f);
   for (const auto& w : walls_) std::fwrite(&w, sizeof w, 1, f);
-  for (std::size_t k = 0; k < walls_.size(); ++k) put_vec(f, wsx_[k]), put_vec(f, wsz_[k]);
+  for (std::size_t k = 0; k < walls_.size(); ++k)
+    put_vec(f, wsx_[k]), put_vec(f, wsz_[k]), put_vec(f, wsy_[k]);
   const std::uint64_t meta[2] = {step_, force_rebuild_ ? 1u : 0u};
   std::fwrite(meta, sizeof meta, 1, f);
 }
 
 void World::load(std::FILE* f) {
   get_vec(f, p_.id);
-  for (auto* v : {&p_.x, &p_.z, &p_.vx, &p_.vz, &p_.w, &p_.radius, &p_.mass, &p_.fx, &p_.fz, &p_.t,
-                  &x_built_, &z_built_})
-    get_vec(f, *v);
+  for (auto* v : p_.arrays()) get_vec(f, *v);
+  for (auto* v : {&x_built_, &z_built_, &y_built_}) get_vec(f, *v);
+  if (!p_.id.empty() && (p_.y.size() == p_.id.size()) != p_.spatial)
+    throw std::runtime_error("the state file was saved with the other model");
   pairs_.load(f);
   std::uint64_t nw = 0;
   if (std::fread(&nw, sizeof nw, 1, f) != 1 || nw > 1024)
@@ -336,8 +369,9 @@ void World::load(std::FILE* f) {
   for (auto& w : walls_)
     if (std::fread(&w, sizeof w, 1, f) != 1)
       throw std::runtime_error("the state file is truncated");
-  wsx_.resize(nw), wsz_.resize(nw);
-  for (std::size_t k = 0; k < nw; ++k) get_vec(f, wsx_[k]), get_vec(f, wsz_[k]);
+  wsx_.resize(nw), wsz_.resize(nw), wsy_.resize(nw);
+  for (std::size_t k = 0; k < nw; ++k)
+    get_vec(f, wsx_[k]), get_vec(f, wsz_[k]), get_vec(f, wsy_[k]);
   std::uint64_t meta[2];
   if (std::fread(meta, sizeof meta, 1, f) != 1)
     throw std::runtime_error("the state file is truncated");
@@ -357,8 +391,9 @@ void World::clear_shear_history() {
   auto v = pairs_.view();
   std::fill(v.sx.begin(), v.sx.end(), 0.0);
   std::fill(v.sz.begin(), v.sz.end(), 0.0);
-  for (auto& s : wsx_) std::fill(s.begin(), s.end(), 0.0);
-  for (auto& s : wsz_) std::fill(s.begin(), s.end(), 0.0);
+  std::fill(v.sy.begin(), v.sy.end(), 0.0);
+  for (auto* ws : {&wsx_, &wsz_, &wsy_})
+    for (auto& s : *ws) std::fill(s.begin(), s.end(), 0.0);
 }
 
 void World::sort_by_cells() {

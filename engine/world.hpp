@@ -46,11 +46,13 @@ public:
   StepFailure step();
 
   // Adds a particle at rest in its history (no contacts yet). Returns its memory index.
-  std::size_t add_particle(std::uint32_t id, Vec2 x, Vec2 v, double w, double radius, double mass);
+  // Positions, velocities and spins are 3-vectors for both models: the planar model keeps
+  // x, z of positions and velocities and the y spin (Particles::spatial says which).
+  std::size_t add_particle(std::uint32_t id, Vec3 x, Vec3 v, Vec3 w, double radius, double mass);
   // Moves the particle at memory index i (a re-insertion or an arch removal): its pair and
   // wall histories are forgotten, and the candidate list is rebuilt before the next force
   // evaluation.
-  void place(std::size_t i, Vec2 x, Vec2 v, double w);
+  void place(std::size_t i, Vec3 x, Vec3 v, Vec3 w);
   // Replaces the walls (opening the outlet); wall histories start afresh.
   void set_walls(std::vector<Wall> walls);
   // The x component of the per-particle force of the walls listed (the k-th of them in
@@ -131,11 +133,15 @@ private:
   WorldConfig config_;
   ContactList pairs_;
   CellGrid grid_;
-  std::vector<std::vector<double>> wsx_, wsz_;
+  std::vector<std::vector<double>> wsx_, wsz_, wsy_; // wall shear (wsy_: quasi-2D only)
+  ShearView wall_shear(std::size_t w) {
+    return {wsx_[w], wsz_[w], p_.spatial ? std::span<double>(wsy_[w]) : std::span<double>()};
+  }
   std::vector<std::vector<std::uint32_t>> wall_near_; // per wall: particles within reach
   // The two-pass pair forces: per-pair results, each particle's pairs, per-chunk statistics.
   static constexpr std::size_t chunk = 1024; // fixed: results do not depend on the threads
   std::vector<PairSlot> slots_;              // per pair side, in particle order
+  std::vector<PairSlot3> slots3_;            // the same, quasi-2D
   std::vector<std::uint32_t> incidence_start_, slot_of_; // each particle's slots; pairs'
   std::vector<ContactStats> chunk_stats_;
   std::vector<std::vector<std::uint64_t>> band_keys_; // candidate keys per band of cell rows
@@ -144,7 +150,7 @@ private:
   std::vector<std::size_t> tracked_;
   std::vector<std::vector<double>> wfx_;
   bool force_rebuild_ = false;
-  std::vector<double> x_built_, z_built_;
+  std::vector<double> x_built_, z_built_, y_built_;
   std::vector<std::uint32_t> index_of_id_;
   std::vector<std::uint64_t> keys_;
   double max_radius_ = 0.0;

@@ -116,8 +116,8 @@ void encode_header(Out& o, const TrajectoryHeader& h) {
 // The per-recording prediction state of a chunk: the previous stored value of each quantity
 // of each particle (zero at the chunk's start, so every chunk decodes on its own).
 struct Predictor {
-  std::vector<std::array<std::int64_t, 8>> prev; // by particle id
-  std::vector<std::uint64_t> step;               // of the previous record, by id; ~0: none
+  std::vector<std::array<std::int64_t, 15>> prev; // by particle id, per quantity (Quantities)
+  std::vector<std::uint64_t> step;                // of the previous record, by id; ~0: none
   void reset(std::size_t n) {
     prev.assign(n, {});
     step.assign(n, ~std::uint64_t(0));
@@ -165,18 +165,44 @@ double quantum(const Precision& q, int k) {
   switch (k) {
   case 0:
   case 1:
+  case 8:
     return q.position;
   case 2:
   case 3:
+  case 9:
     return q.velocity;
   case 4:
+  case 10:
+  case 11:
     return q.omega;
   case 5:
   case 6:
+  case 12:
     return q.force;
   default:
     return q.torque;
   }
+}
+
+// A frame's quantities by number: 0 x, 1 z, 2 vx, 3 vz, 4 w, 5 fx, 6 fz, 7 t (the planar
+// model's, version 3), then the quasi-2D model's (version 4) 8 y, 9 vy, 10 wx, 11 wz, 12 fy,
+// 13 tx, 14 tz. Velocities come before positions (a position's prediction uses its
+// velocity); forces (5-7, 12-14) only in recordings that store them.
+struct Quantities {
+  std::array<std::vector<double>*, 15> q;
+  explicit Quantities(Frame& f)
+      : q{&f.x, &f.z,  &f.vx, &f.vz, &f.w,  &f.fx, &f.fz, &f.t,
+          &f.y, &f.vy, &f.wx, &f.wz, &f.fy, &f.tx, &f.tz} {}
+  static constexpr int order[15] = {2, 3, 4, 0, 1, 5, 6, 7, 9, 10, 11, 8, 12, 13, 14};
+  static int count(bool spatial) { return spatial ? 15 : 8; }
+  static bool is_force(int c) { return (c >= 5 && c <= 7) || c >= 12; }
+  static bool is_position(int c) { return c == 0 || c == 1 || c == 8; }
+  static int velocity_of(int c) { return c == 8 ? 9 : c + 2; }
+  static int slot(int c) { return c == 8 ? 2 : c; } // of its velocity's previous value below
+};
+using VPrev = std::array<std::int64_t, 3>; // previous vx, vz, vy quanta of a particle
+inline VPrev velocities_before(const Predictor& pr, std::uint32_t id) {
+  return {pr.prev[id][2], pr.prev[id][3], pr.prev[id][9]};
 }
 
 } // namespace
@@ -254,7 +280,7 @@ TrajectoryWriter::TrajectoryWriter(const std::string& path, const TrajectoryHead
   auto& m = *impl_;
   m.path = path;
   m.h = header;
-  m.h.version = 3;
+  m.h.version = header.model == "quasi2d" ? 4 : 3;
   m.frames_per_chunk = frames_per_chunk ? frames_per_chunk : 1;
   m.f = std::fopen(path.c_str(), "wb");
   if (!m.f) throw TrajectoryError(path + ": cannot create the trajectory file");
@@ -262,7 +288,7 @@ TrajectoryWriter::TrajectoryWriter(const std::string& path, const TrajectoryHead
   encode_header(body, m.h);
   Out o;
   o.bytes(magic, sizeof magic);
-  o.put<std::uint32_t>(3);
+  o.put<std::uint32_t>(m.h.version);
   o.put<std::uint64_t>(body.b.size());
   o.bytes(body.b.data(), body.b.size());
   o.put<std::uint32_t>(crc32(body.b.data(), body.b.size()));
@@ -370,16 +396,15 @@ void TrajectoryWriter::write(const Frame& fr) {
     o.varint(k ? fr.id[k] - last : fr.id[k]);
     last = fr.id[k];
   }
-  const std::vector<double>* q[8] = {&fr.x, &fr.z, &fr.vx, &fr.vz, &fr.w, &fr.fx, &fr.fz, &fr.t};
+  const Quantities q(const_cast<Frame&>(fr)); // read only
   auto& pr = m.pred[fr.recording];
   const bool predict = m.h.precision.position > 0 && m.h.precision.velocity > 0;
-  // Positions use the previous velocities, so velocities are stored first.
-  static constexpr int order[8] = {2, 3, 4, 0, 1, 5, 6, 7};
-  std::vector<std::array<std::int64_t, 2>> v_prev(n);
-  for (std::size_t k = 0; k < n; ++k) v_prev[k] = {pr.prev[fr.id[k]][2], pr.prev[fr.id[k]][3]};
-  for (int oc = 0; oc < (forces ? 8 : 5); ++oc) {
-    const int c = order[oc];
-    const auto& v = *q[c];
+  std::vector<VPrev> v_prev(n);
+  for (std::size_t k = 0; k < n; ++k) v_prev[k] = velocities_before(pr, fr.id[k]);
+  for (int oc = 0; oc < Quantities::count(m.h.version == 4); ++oc) {
+    const int c = Quantities::order[oc];
+    if (!forces && Quantities::is_force(c)) continue;
+    const auto& v = *q.q[c];
     if (v.size() != n) throw TrajectoryError(m.path + ": a frame quantity has the wrong length");
     const double qu = quantum(m.h.precision, c);
     for (std::size_t k = 0; k < n; ++k) {
@@ -395,9 +420,11 @@ void TrajectoryWriter::write(const Frame& fr) {
                                 " cannot be stored at a quantum of " + std::to_string(qu));
         cur = std::llround(s);
         const std::int64_t base =
-            (c < 2 && predict) ? position_prediction(pr, id, c, v_prev[k][c], pr.prev[id][c + 2],
-                                                     fr.step, m.h.dt, m.h.precision)
-                               : pr.prev[id][c];
+            (Quantities::is_position(c) && predict)
+                ? position_prediction(pr, id, c, v_prev[k][Quantities::slot(c)],
+                                      pr.prev[id][Quantities::velocity_of(c)], fr.step, m.h.dt,
+                                      m.h.precision)
+                : pr.prev[id][c];
         o.zigzag(cur - base);
       }
       pr.prev[id][c] = cur;
@@ -472,7 +499,7 @@ struct TrajectoryReader::Impl {
   In in{nullptr, nullptr, nullptr};
   std::string where;
   std::vector<Predictor> pred;
-  std::vector<std::array<std::int64_t, 2>> v_prev;
+  std::vector<VPrev> v_prev;
   bool loaded = false;
 
   [[noreturn]] void bad(const std::string& what) const {
@@ -625,16 +652,17 @@ struct TrajectoryReader::Impl {
       fr.id[k] = std::uint32_t(id);
     }
     const bool forces = h.recordings[fr.recording].forces;
-    std::vector<double>* q[8] = {&fr.x, &fr.z, &fr.vx, &fr.vz, &fr.w, &fr.fx, &fr.fz, &fr.t};
+    const Quantities q(fr);
     auto& pr = pred[fr.recording];
     const bool predict = h.precision.position > 0 && h.precision.velocity > 0;
     v_prev.resize(n);
-    for (std::size_t k = 0; k < n; ++k) v_prev[k] = {pr.prev[fr.id[k]][2], pr.prev[fr.id[k]][3]};
-    static constexpr int order[8] = {2, 3, 4, 0, 1, 5, 6, 7};
-    for (int oc = 0; oc < 8; ++oc) {
-      const int c = order[oc];
-      auto& v = *q[c];
-      if (c >= 5 && !forces) {
+    for (std::size_t k = 0; k < n; ++k) v_prev[k] = velocities_before(pr, fr.id[k]);
+    const int count = Quantities::count(h.version == 4);
+    for (int c = count; c < 15; ++c) q.q[c]->clear(); // a planar frame has no 3-D quantities
+    for (int oc = 0; oc < count; ++oc) {
+      const int c = Quantities::order[oc];
+      auto& v = *q.q[c];
+      if (Quantities::is_force(c) && !forces) {
         v.clear();
         continue;
       }
@@ -648,9 +676,11 @@ struct TrajectoryReader::Impl {
           v[k] = std::bit_cast<double>(p);
         } else {
           const std::int64_t base =
-              (c < 2 && predict) ? position_prediction(pr, id, c, v_prev[k][c], pr.prev[id][c + 2],
-                                                       fr.step, h.dt, h.precision)
-                                 : p;
+              (Quantities::is_position(c) && predict)
+                  ? position_prediction(pr, id, c, v_prev[k][Quantities::slot(c)],
+                                        pr.prev[id][Quantities::velocity_of(c)], fr.step, h.dt,
+                                        h.precision)
+                  : p;
           p = base + in.zigzag();
           v[k] = double(p) * qu;
         }
@@ -677,10 +707,10 @@ TrajectoryReader::TrajectoryReader(const std::string& path) : impl_(std::make_un
   std::uint32_t version = 0;
   std::uint64_t body_len = 0;
   if (std::fread(&version, 4, 1, m.f) != 1) m.bad("the header is truncated (version)");
-  if (version != 3)
+  if (version != 3 && version != 4)
     m.bad("format version " + std::to_string(version) +
-          (version > 3 ? " is newer than this build reads (3): update silo"
-                       : " is older than this build reads (3)"));
+          (version > 4 ? " is newer than this build reads (3 and 4): update silo"
+                       : " is older than this build reads (3 and 4)"));
   if (std::fread(&body_len, 8, 1, m.f) != 1) m.bad("the header is truncated (length)");
   if (body_len > m.file_bytes)
     m.bad("the header is truncated (it claims " + std::to_string(body_len) + " bytes)");
@@ -694,6 +724,9 @@ TrajectoryReader::TrajectoryReader(const std::string& path) : impl_(std::make_un
   auto& h = m.h;
   h.version = version;
   h.model = r.str(256);
+  if ((version == 4) != (h.model == "quasi2d"))
+    m.bad("the header is corrupt (model \"" + h.model.substr(0, 32) + "\" in a version " +
+          std::to_string(version) + " file)");
   h.particles = r.get<std::uint32_t>();
   if (h.particles > (1u << 28)) r.corrupt(); // far beyond any scene; guards the allocations
   h.dt = r.get<double>();

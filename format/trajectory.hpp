@@ -53,7 +53,18 @@ struct Frame {
   std::vector<double> x, z, vx, vz, w; // m, m/s, rad/s
   std::vector<double> fx, fz, t;       // contact force (N) and torque (N m), gravity excluded;
                                        // empty when the recording stores no forces
+  // The quasi-2D model's other components (w, t above are the y ones); empty when planar.
+  std::vector<double> y, vy, wx, wz;
+  std::vector<double> fy, tx, tz;
   std::size_t size() const { return id.size(); }
+  // Sizes every quantity for n particles: the 3-D ones only when spatial, the forces only
+  // when forces.
+  void resize(std::size_t n, bool spatial, bool forces) {
+    for (auto* v : {&x, &z, &vx, &vz, &w}) v->resize(n);
+    for (auto* v : {&fx, &fz, &t}) v->resize(forces ? n : 0);
+    for (auto* v : {&y, &vy, &wx, &wz}) v->resize(spatial ? n : 0);
+    for (auto* v : {&fy, &tx, &tz}) v->resize(spatial && forces ? n : 0);
+  }
 };
 
 // Something that happened at a step, so that an analysis never mistakes a teleport for motion.

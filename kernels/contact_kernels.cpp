@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 #include "contact_test.hpp"
 #include "hertz_mindlin.hpp"
@@ -10,25 +11,100 @@
 namespace silo {
 
 namespace {
+// The two models as one code: S (spatial) selects the quasi-2D model's 3-vectors, otherwise the
+// planar model's (x, z) vectors and y spins. Everything below is written once for both.
+template <bool S> using VecT = std::conditional_t<S, Vec3, Vec2>;
+template <bool S> using SpinT = std::conditional_t<S, Vec3, double>;
+template <bool S> using SlotT = std::conditional_t<S, PairSlot3, PairSlot>;
+
+template <bool S> inline VecT<S> position(const ParticleState& p, std::size_t i) {
+  if constexpr (S)
+    return {p.x[i], p.y[i], p.z[i]};
+  else
+    return {p.x[i], p.z[i]};
+}
+template <bool S> inline VecT<S> velocity(const ParticleState& p, std::size_t i) {
+  if constexpr (S)
+    return {p.vx[i], p.vy[i], p.vz[i]};
+  else
+    return {p.vx[i], p.vz[i]};
+}
+template <bool S> inline SpinT<S> spin(const ParticleState& p, std::size_t i) {
+  if constexpr (S)
+    return {p.wx[i], p.w[i], p.wz[i]};
+  else
+    return p.w[i];
+}
+// Shear histories: the pair list's (k) or a wall's (by particle).
+template <bool S>
+inline VecT<S> get(std::span<const double> x, std::span<const double> y, std::span<const double> z,
+                   std::size_t k) {
+  if constexpr (S)
+    return {x[k], y[k], z[k]};
+  else
+    return {x[k], z[k]};
+}
+template <bool S>
+inline void put(std::span<double> x, std::span<double> y, std::span<double> z, std::size_t k,
+                VecT<S> v) {
+  x[k] = v.x, z[k] = v.z;
+  if constexpr (S) y[k] = v.y;
+}
+template <bool S>
+inline void zero(std::span<double> x, std::span<double> y, std::span<double> z, std::size_t k) {
+  x[k] = 0.0, z[k] = 0.0;
+  if constexpr (S) y[k] = 0.0;
+}
+template <bool S> inline bool touching(VecT<S> d, double radsum) {
+  if constexpr (S)
+    return in_contact(d.x, d.y, d.z, radsum);
+  else
+    return in_contact(d.x, d.z, radsum);
+}
+// Adds a force and a torque to particle i.
+template <bool S>
+inline void add(const ParticleForces& f, std::size_t i, VecT<S> force, SpinT<S> torque) {
+  f.fx[i] += force.x;
+  f.fz[i] += force.z;
+  if constexpr (S) {
+    f.fy[i] += force.y;
+    f.tx[i] += torque.x, f.t[i] += torque.y, f.tz[i] += torque.z;
+  } else {
+    f.t[i] += torque;
+  }
+}
+template <bool S> inline SlotT<S> slot(VecT<S> force, SpinT<S> torque) {
+  if constexpr (S)
+    return {force.x, force.y, force.z, torque.x, torque.y, torque.z, 1};
+  else
+    return {force.x, force.z, torque, 1};
+}
+template <bool S> inline std::span<SlotT<S>> slots(const PairResults& r) {
+  if constexpr (S)
+    return r.slots3;
+  else
+    return r.slots;
+}
+
 // The contact law on candidate pair k: the one evaluation both pair kernels share. Updates
 // (or, apart, forgets) the pair's shear; the torques are those on i and on j.
-struct PairEval {
+template <bool S> struct PairEval {
   bool touching = false;
-  Vec2 force;
-  double ti = 0.0, tj = 0.0, ratio = 0.0; // ratio: delta / min(R_i, R_j)
+  VecT<S> force;
+  SpinT<S> ti{}, tj{};
+  double ratio = 0.0; // delta / min(R_i, R_j)
 };
-inline PairEval evaluate_pair(const ContactLaw& law, const PlanarState& p, PairListView list,
-                              std::size_t k, double dt, bool update_shear) {
-  PairEval e;
+template <bool S>
+inline PairEval<S> evaluate_pair(const ContactLaw& law, const ParticleState& p, PairListView list,
+                                 std::size_t k, double dt, bool update_shear) {
+  PairEval<S> e;
   const std::uint32_t i = list.i[k], j = list.j[k];
-  const Vec2 d{p.x[i] - p.x[j], p.z[i] - p.z[j]};
+  const VecT<S> d = position<S>(p, i) - position<S>(p, j);
   const double ri = p.radius[i], rj = p.radius[j];
   const double radsum = ri + rj;
-  if (!in_contact(d.x, d.z, radsum)) {
-    if (!law.keep_shear_until_rebuild) {
-      list.sx[k] = 0.0; // the history is forgotten when the pair stops overlapping
-      list.sz[k] = 0.0;
-    }
+  if (!touching<S>(d, radsum)) {
+    // The history is forgotten when the pair stops overlapping.
+    if (!law.keep_shear_until_rebuild) zero<S>(list.sx, list.sy, list.sz, k);
     return e;
   }
   const double r = std::sqrt(dot(d, d));
@@ -38,62 +114,129 @@ inline PairEval evaluate_pair(const ContactLaw& law, const PlanarState& p, PairL
   const double mi = p.mass[i], mj = p.mass[j];
   const double m_star = mi * mj / (mi + mj);
   const double ci = ri - 0.5 * delta, cj = rj - 0.5 * delta;
-  const Vec2 v_rel{p.vx[i] - p.vx[j], p.vz[i] - p.vz[j]};
-  const double w_lever = ci * p.w[i] + cj * p.w[j];
-  Vec2 shear{list.sx[k], list.sz[k]};
-  const auto c = hertz_mindlin<Vec2, double>(law, r_star, m_star, d, rinv, delta, v_rel, w_lever,
-                                             shear, update_shear, dt);
-  list.sx[k] = shear.x;
-  list.sz[k] = shear.z;
+  const VecT<S> v_rel = velocity<S>(p, i) - velocity<S>(p, j);
+  SpinT<S> w_lever;
+  if constexpr (S)
+    w_lever = ci * spin<S>(p, i) + cj * spin<S>(p, j);
+  else
+    w_lever = ci * p.w[i] + cj * p.w[j];
+  VecT<S> shear = get<S>(list.sx, list.sy, list.sz, k);
+  const auto c = hertz_mindlin<VecT<S>, SpinT<S>>(law, r_star, m_star, d, rinv, delta, v_rel,
+                                                  w_lever, shear, update_shear, dt);
+  put<S>(list.sx, list.sy, list.sz, k, shear);
   e.touching = true;
   e.force = c.force;
-  e.ti = -ci * c.n_cross_ft;
-  e.tj = -cj * c.n_cross_ft;
+  if constexpr (S) {
+    e.ti = (-ci) * c.n_cross_ft;
+    e.tj = (-cj) * c.n_cross_ft;
+  } else {
+    e.ti = -ci * c.n_cross_ft;
+    e.tj = -cj * c.n_cross_ft;
+  }
   e.ratio = delta / std::fmin(ri, rj);
   return e;
 }
 
-void count(ContactStats& stats, const PairEval& e) {
+template <bool S> void count(ContactStats& stats, const PairEval<S>& e) {
   ++stats.contacts;
   if (!(e.ratio <= stats.max_overlap_ratio)) stats.max_overlap_ratio = e.ratio;
 }
-} // namespace
 
-ContactStats pair_forces(const ContactLaw& law, const PlanarState& p, PairListView list,
-                         const PlanarForces& f, double dt, bool update_shear) {
+template <bool S>
+ContactStats pair_forces_t(const ContactLaw& law, const ParticleState& p, PairListView list,
+                           const ParticleForces& f, double dt, bool update_shear) {
   ContactStats stats;
   for (std::size_t k = 0; k < list.i.size(); ++k) {
-    const PairEval e = evaluate_pair(law, p, list, k, dt, update_shear);
+    const PairEval<S> e = evaluate_pair<S>(law, p, list, k, dt, update_shear);
     if (!e.touching) continue;
-    const std::uint32_t i = list.i[k], j = list.j[k];
-    f.fx[i] += e.force.x;
-    f.fz[i] += e.force.z;
-    f.fx[j] += -e.force.x;
-    f.fz[j] += -e.force.z;
-    f.t[i] += e.ti;
-    f.t[j] += e.tj;
+    add<S>(f, list.i[k], e.force, e.ti);
+    add<S>(f, list.j[k], -e.force, e.tj);
     count(stats, e);
   }
   return stats;
 }
 
-ContactStats pair_results(const ContactLaw& law, const PlanarState& p, PairListView list,
-                          const PairResults& out, std::size_t begin, std::size_t end, double dt,
-                          bool update_shear) {
+template <bool S>
+ContactStats pair_results_t(const ContactLaw& law, const ParticleState& p, PairListView list,
+                            const PairResults& out, std::size_t begin, std::size_t end, double dt,
+                            bool update_shear) {
   ContactStats stats;
+  const auto sl = slots<S>(out);
   for (std::size_t k = begin; k < end; ++k) {
-    PairSlot& si = out.slots[out.slot_of[2 * k]];
-    PairSlot& sj = out.slots[out.slot_of[2 * k + 1]];
-    const PairEval e = evaluate_pair(law, p, list, k, dt, update_shear);
+    SlotT<S>& si = sl[out.slot_of[2 * k]];
+    SlotT<S>& sj = sl[out.slot_of[2 * k + 1]];
+    const PairEval<S> e = evaluate_pair<S>(law, p, list, k, dt, update_shear);
     if (!e.touching) {
       si.touching = sj.touching = 0;
       continue;
     }
-    si = {e.force.x, e.force.z, e.ti, 1};
-    sj = {-e.force.x, -e.force.z, e.tj, 1};
+    si = slot<S>(e.force, e.ti);
+    sj = slot<S>(-e.force, e.tj);
     count(stats, e);
   }
   return stats;
+}
+
+template <bool S>
+ContactStats wall_forces_t(const ContactLaw& law, const Wall& wall, const ParticleState& p,
+                           std::span<const std::uint32_t> near, const ShearView& s,
+                           const ParticleForces& f, double dt, bool update_shear,
+                           std::span<double> out_fx, std::span<double> out_fz) {
+  ContactStats stats;
+  const bool out_x = !out_fx.empty(), out_z = !out_fz.empty();
+  for (const std::size_t i : near) {
+    const double ri = p.radius[i];
+    const auto wc = wall_contact(wall, position<S>(p, i));
+    if (!wall_touches(wall, wc, ri)) {
+      zero<S>(s.x, s.y, s.z, i);
+      if (out_x) out_fx[i] = 0.0;
+      if (out_z) out_fz[i] = 0.0;
+      continue;
+    }
+    ++stats.contacts;
+    if (!(wc.r > 0.0)) {
+      // The centre reached or crossed the wall: no normal is defined. This is a numerical
+      // failure (the engine stops on it), never a force.
+      stats.max_overlap_ratio = std::numeric_limits<double>::infinity();
+      continue;
+    }
+    const double rinv = 1.0 / wc.r;
+    const double delta = ri - wc.r;
+    const double ci = ri - 0.5 * delta;
+    VecT<S> shear = get<S>(s.x, s.y, s.z, i);
+    const auto c =
+        hertz_mindlin<VecT<S>, SpinT<S>>(law, ri, p.mass[i], wc.d, rinv, delta, velocity<S>(p, i),
+                                         ci * spin<S>(p, i), shear, update_shear, dt);
+    put<S>(s.x, s.y, s.z, i, shear);
+    if constexpr (S)
+      add<S>(f, i, c.force, (-ci) * c.n_cross_ft);
+    else
+      add<S>(f, i, c.force, -ci * c.n_cross_ft);
+    if (out_x) out_fx[i] = c.force.x;
+    if (out_z) out_fz[i] = c.force.z;
+    const double ratio = delta / ri;
+    if (!(ratio <= stats.max_overlap_ratio)) stats.max_overlap_ratio = ratio;
+  }
+  return stats;
+}
+
+template <bool S> double shear_sq(const ShearView& s, std::size_t i) {
+  const VecT<S> v = get<S>(s.x, s.y, s.z, i);
+  return dot(v, v);
+}
+} // namespace
+
+ContactStats pair_forces(const ContactLaw& law, const ParticleState& p, PairListView list,
+                         const ParticleForces& f, double dt, bool update_shear) {
+  return p.spatial() ? pair_forces_t<true>(law, p, list, f, dt, update_shear)
+                     : pair_forces_t<false>(law, p, list, f, dt, update_shear);
+}
+
+ContactStats pair_results(const ContactLaw& law, const ParticleState& p, PairListView list,
+                          const PairResults& out, std::size_t begin, std::size_t end, double dt,
+                          bool update_shear) {
+  return p.spatial() ? pair_results_t<true>(law, p, list, out, begin, end, dt, update_shear)
+                     : pair_results_t<false>(law, p, list, out, begin, end, dt, update_shear);
 }
 
 void pair_incidence(std::span<const std::uint32_t> i, std::span<const std::uint32_t> j,
@@ -111,7 +254,7 @@ void pair_incidence(std::span<const std::uint32_t> i, std::span<const std::uint3
 }
 
 void accumulate_pairs(std::span<const std::uint32_t> start, std::span<const PairSlot> slots,
-                      const PlanarForces& f, std::size_t begin, std::size_t end) {
+                      const ParticleForces& f, std::size_t begin, std::size_t end) {
   for (std::size_t q = begin; q < end; ++q) {
     double fx = 0.0, fz = 0.0, t = 0.0;
     for (std::uint32_t s = start[q]; s < start[q + 1]; ++s) {
@@ -123,100 +266,96 @@ void accumulate_pairs(std::span<const std::uint32_t> start, std::span<const Pair
   }
 }
 
-void forget_separated(const PlanarState& p, PairListView list) {
+void accumulate_pairs(std::span<const std::uint32_t> start, std::span<const PairSlot3> slots,
+                      const ParticleForces& f, std::size_t begin, std::size_t end) {
+  for (std::size_t q = begin; q < end; ++q) {
+    double fx = 0.0, fy = 0.0, fz = 0.0, tx = 0.0, t = 0.0, tz = 0.0;
+    for (std::uint32_t s = start[q]; s < start[q + 1]; ++s) {
+      const PairSlot3& e = slots[s];
+      if (!e.touching) continue;
+      fx += e.fx, fy += e.fy, fz += e.fz, tx += e.tx, t += e.t, tz += e.tz;
+    }
+    f.fx[q] = fx, f.fy[q] = fy, f.fz[q] = fz, f.tx[q] = tx, f.t[q] = t, f.tz[q] = tz;
+  }
+}
+
+void forget_separated(const ParticleState& p, PairListView list) {
   for (std::size_t k = 0; k < list.i.size(); ++k) {
     const std::uint32_t i = list.i[k], j = list.j[k];
-    if (!in_contact(p.x[i] - p.x[j], p.z[i] - p.z[j], p.radius[i] + p.radius[j]))
-      list.sx[k] = 0.0, list.sz[k] = 0.0;
+    const double radsum = p.radius[i] + p.radius[j];
+    if (p.spatial()) {
+      if (!touching<true>(position<true>(p, i) - position<true>(p, j), radsum))
+        zero<true>(list.sx, list.sy, list.sz, k);
+    } else if (!touching<false>(position<false>(p, i) - position<false>(p, j), radsum)) {
+      zero<false>(list.sx, list.sy, list.sz, k);
+    }
   }
 }
 
-ContactStats wall_forces(const ContactLaw& law, const Wall& wall, const PlanarState& p,
-                         std::span<const std::uint32_t> near, std::span<double> sx,
-                         std::span<double> sz, const PlanarForces& f, double dt, bool update_shear,
+ContactStats wall_forces(const ContactLaw& law, const Wall& wall, const ParticleState& p,
+                         std::span<const std::uint32_t> near, const ShearView& s,
+                         const ParticleForces& f, double dt, bool update_shear,
                          std::span<double> out_fx, std::span<double> out_fz) {
-  ContactStats stats;
-  const bool out_x = !out_fx.empty(), out_z = !out_fz.empty();
-  for (const std::size_t i : near) {
-    const double ri = p.radius[i];
-    const WallContact wc = wall_contact(wall, Vec2{p.x[i], p.z[i]});
-    if (!wall_touches(wall, wc, ri)) {
-      sx[i] = 0.0;
-      sz[i] = 0.0;
-      if (out_x) out_fx[i] = 0.0;
-      if (out_z) out_fz[i] = 0.0;
-      continue;
-    }
-    ++stats.contacts;
-    if (!(wc.r > 0.0)) {
-      // The centre reached or crossed the wall: no normal is defined. This is a numerical
-      // failure (the engine stops on it), never a force.
-      stats.max_overlap_ratio = std::numeric_limits<double>::infinity();
-      continue;
-    }
-    const double rinv = 1.0 / wc.r;
-    const double delta = ri - wc.r;
-    const double ci = ri - 0.5 * delta;
-    Vec2 shear{sx[i], sz[i]};
-    const auto c =
-        hertz_mindlin<Vec2, double>(law, ri, p.mass[i], wc.d, rinv, delta, Vec2{p.vx[i], p.vz[i]},
-                                    ci * p.w[i], shear, update_shear, dt);
-    sx[i] = shear.x;
-    sz[i] = shear.z;
-    f.fx[i] += c.force.x;
-    f.fz[i] += c.force.z;
-    f.t[i] += -ci * c.n_cross_ft;
-    if (out_x) out_fx[i] = c.force.x;
-    if (out_z) out_fz[i] = c.force.z;
-    const double ratio = delta / ri;
-    if (!(ratio <= stats.max_overlap_ratio)) stats.max_overlap_ratio = ratio;
-  }
-  return stats;
+  return p.spatial()
+             ? wall_forces_t<true>(law, wall, p, near, s, f, dt, update_shear, out_fx, out_fz)
+             : wall_forces_t<false>(law, wall, p, near, s, f, dt, update_shear, out_fx, out_fz);
 }
 
-void wall_near_list(const Wall& wall, const PlanarState& p, double reach,
-                    std::vector<std::uint32_t>& near, std::span<double> sx, std::span<double> sz,
+void wall_near_list(const Wall& wall, const ParticleState& p, double reach,
+                    std::vector<std::uint32_t>& near, const ShearView& s,
                     std::span<double> out_fx) {
   near.clear();
+  const bool sp = p.spatial();
   for (std::size_t i = 0; i < p.x.size(); ++i) {
-    const WallContact wc = wall_contact(wall, Vec2{p.x[i], p.z[i]});
+    const double r = sp ? wall_contact(wall, position<true>(p, i)).r
+                        : wall_contact(wall, position<false>(p, i)).r;
     // Kept unless surely apart (NaN and a centre behind a plane are kept: the kernel reports
     // them); the others have no shear and no force from this wall.
-    if (!(wc.r > p.radius[i] + reach)) {
+    if (!(r > p.radius[i] + reach)) {
       near.push_back(std::uint32_t(i));
     } else {
-      sx[i] = 0.0, sz[i] = 0.0;
+      s.x[i] = 0.0, s.z[i] = 0.0;
+      if (sp) s.y[i] = 0.0;
       if (!out_fx.empty()) out_fx[i] = 0.0;
     }
   }
 }
 
-double pair_elastic_energy(const ContactLaw& law, const PlanarState& p, PairListView list,
+double pair_elastic_energy(const ContactLaw& law, const ParticleState& p, PairListView list,
                            std::size_t only) {
   double e = 0.0;
+  const bool sp = p.spatial();
   for (std::size_t k = 0; k < list.i.size(); ++k) {
     const std::uint32_t i = list.i[k], j = list.j[k];
     if (only < p.x.size() && i != only && j != only) continue;
-    const double dx = p.x[i] - p.x[j], dz = p.z[i] - p.z[j];
+    const double dx = p.x[i] - p.x[j], dz = p.z[i] - p.z[j], dy = sp ? p.y[i] - p.y[j] : 0.0;
     const double ri = p.radius[i], rj = p.radius[j];
-    if (!in_contact(dx, dz, ri + rj)) continue;
-    const double delta = ri + rj - std::sqrt(dx * dx + dz * dz);
+    if (!(sp ? in_contact(dx, dy, dz, ri + rj) : in_contact(dx, dz, ri + rj))) continue;
+    const double delta = ri + rj - std::sqrt(dx * dx + dy * dy + dz * dz);
+    const double sy = sp ? list.sy[k] : 0.0;
     e += contact_elastic_energy(law, ri * rj / (ri + rj), delta,
-                                list.sx[k] * list.sx[k] + list.sz[k] * list.sz[k]);
+                                list.sx[k] * list.sx[k] + sy * sy + list.sz[k] * list.sz[k]);
   }
   return e;
 }
 
-double wall_elastic_energy(const ContactLaw& law, const Wall& wall, const PlanarState& p,
-                           std::span<const double> sx, std::span<const double> sz,
-                           std::size_t only) {
+double wall_elastic_energy(const ContactLaw& law, const Wall& wall, const ParticleState& p,
+                           const ShearView& s, std::size_t only) {
   double e = 0.0;
-  const bool one = only < p.x.size();
+  const bool one = only < p.x.size(), sp = p.spatial();
   for (std::size_t i = one ? only : 0; i < (one ? only + 1 : p.x.size()); ++i) {
     const double ri = p.radius[i];
-    const WallContact wc = wall_contact(wall, Vec2{p.x[i], p.z[i]});
-    if (!wall_touches(wall, wc, ri) || !(wc.r > 0.0)) continue;
-    e += contact_elastic_energy(law, ri, ri - wc.r, sx[i] * sx[i] + sz[i] * sz[i]);
+    double r;
+    bool touch;
+    if (sp) {
+      const auto wc = wall_contact(wall, position<true>(p, i));
+      r = wc.r, touch = wall_touches(wall, wc, ri);
+    } else {
+      const auto wc = wall_contact(wall, position<false>(p, i));
+      r = wc.r, touch = wall_touches(wall, wc, ri);
+    }
+    if (!touch || !(r > 0.0)) continue;
+    e += contact_elastic_energy(law, ri, ri - r, sp ? shear_sq<true>(s, i) : shear_sq<false>(s, i));
   }
   return e;
 }

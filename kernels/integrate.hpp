@@ -10,9 +10,9 @@
 namespace silo {
 
 // Half-step kick with the total force: contact force plus m g.
-void kick(const PlanarState& p, const PlanarForces& f, Vec2 gravity, double dt);
+void kick(const ParticleState& p, const ParticleForces& f, Vec2 gravity, double dt);
 
 // Full-step drift of the positions.
-void drift(const PlanarState& p, double dt);
+void drift(const ParticleState& p, double dt);
 
 } // namespace silo

@@ -18,16 +18,20 @@ std::size_t simd_width() {
   return w();
 }
 
-ContactStats pair_results_simd(const ContactLaw& law, const PlanarState& p, PairListView list,
+ContactStats pair_results_simd(const ContactLaw& law, const ParticleState& p, PairListView list,
                                const PairResults& r, std::size_t begin, std::size_t end, double dt,
                                bool update_shear) {
   static auto kernel = xsimd::dispatch<Archs>(PairKernel{});
   const std::size_t full = (end - begin) - (end - begin) % simd_width();
-  const PairBatchArgs args{p.x.data(),       p.z.data(),      p.vx.data(),    p.vz.data(),
-                           p.w.data(),       p.radius.data(), p.mass.data(),  list.i.data(),
-                           list.j.data(),    list.sx.data(),  list.sz.data(), r.slots.data(),
-                           r.slot_of.data(), begin,           full,           dt,
-                           update_shear};
+  PairBatchArgs args{p.x.data(),       p.z.data(),      p.vx.data(),    p.vz.data(),
+                     p.w.data(),       p.radius.data(), p.mass.data(),  list.i.data(),
+                     list.j.data(),    list.sx.data(),  list.sz.data(), r.slots.data(),
+                     r.slot_of.data(), begin,           full,           dt,
+                     update_shear};
+  if (p.spatial()) {
+    args.y = p.y.data(), args.vy = p.vy.data(), args.wx = p.wx.data(), args.wz = p.wz.data();
+    args.sy = list.sy.data(), args.slots3 = r.slots3.data();
+  }
   ContactStats stats = full ? kernel(law, args) : ContactStats{};
   // The last pairs (fewer than a batch): the scalar code, continuing in list order.
   if (begin + full < end)

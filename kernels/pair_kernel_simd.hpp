@@ -26,6 +26,11 @@ struct PairBatchArgs {
   std::size_t begin, pairs;     // pairs: a multiple of the batch width
   double dt;
   bool update_shear;
+  // The quasi-2D model (all null when planar): y, vy, the x and z spins, the y shear, the
+  // 3-D slots.
+  const double *y = nullptr, *vy = nullptr, *wx = nullptr, *wz = nullptr;
+  double* sy = nullptr;
+  PairSlot3* slots3 = nullptr;
 };
 
 struct PairKernel {
@@ -46,7 +51,7 @@ std::size_t simd_width();
 
 // pair_results() on the best instruction set available (the last pairs that do not fill a
 // batch by the scalar code).
-ContactStats pair_results_simd(const ContactLaw& law, const PlanarState& p, PairListView list,
+ContactStats pair_results_simd(const ContactLaw& law, const ParticleState& p, PairListView list,
                                const PairResults& r, std::size_t begin, std::size_t end, double dt,
                                bool update_shear);
 

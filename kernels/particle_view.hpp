@@ -5,16 +5,22 @@
 #include <span>
 
 #include "vec2.hpp"
+#include "vec3.hpp"
 
 namespace silo {
 
-struct PlanarState {
+// The model is the state's shape: the planar model leaves the out-of-plane spans empty, the
+// quasi-2D model fills them (y, vy: the centre across the box; wx, wz: the in-plane spin axes).
+struct ParticleState {
   std::span<double> x, z, vx, vz, w; // position (m), velocity (m/s), spin about y (rad/s)
   std::span<const double> radius, mass;
+  std::span<double> y = {}, vy = {}, wx = {}, wz = {}; // quasi-2D only
+  bool spatial() const { return !y.empty(); }
 };
 
-struct PlanarForces {
+struct ParticleForces {
   std::span<double> fx, fz, t; // contact force (N) and torque about y (N m), gravity excluded
+  std::span<double> fy = {}, tx = {}, tz = {}; // quasi-2D only
 };
 
 // Candidate pairs (memory indices) with their shear history; a pair whose spheres do not
@@ -22,14 +28,18 @@ struct PlanarForces {
 struct PairListView {
   std::span<const std::uint32_t> i, j;
   std::span<double> sx, sz;
+  std::span<double> sy = {}; // quasi-2D only
 };
 
-// A wall of the planar model: a one-sided infinite line through p with unit normal n
-// (particles live on the side n points to), or a segment a-b whose ends are contact points.
+// A wall: a one-sided infinite line through p with unit normal n (particles live on the side
+// n points to), or a segment a-b whose ends are contact points. In the quasi-2D model both
+// extend along y (a plane containing the y direction; a strip whose ends are edge lines), and
+// a face is the plane y = face_y with normal face_ny (+1 the front wall, -1 the back wall).
 struct Wall {
-  enum class Kind { plane, segment } kind = Kind::plane;
+  enum class Kind { plane, segment, face } kind = Kind::plane;
   Vec2 p, n;
   Vec2 a, b;
+  double face_y = 0.0, face_ny = 0.0;
 };
 
 // What a force pass saw, for the engine's failure checks and logs.

@@ -31,8 +31,38 @@ inline WallContact wall_contact(const Wall& wall, Vec2 x) {
 // In contact iff the distance is below the radius; for a segment the test is on squared
 // distances, as for pairs.
 inline bool wall_touches(const Wall& wall, const WallContact& c, double radius) {
-  if (wall.kind == Wall::Kind::plane) return c.r < radius;
+  if (wall.kind != Wall::Kind::segment) return c.r < radius;
   return dot(c.d, c.d) < radius * radius;
+}
+
+// The same in 3-D (quasi-2D model). A plane or a strip extends along y, so its contact point
+// lies at the centre's y and d has no y component; a face gives d along y.
+struct WallContact3 {
+  Vec3 d;
+  double r;
+};
+
+inline WallContact3 wall_contact(const Wall& wall, Vec3 x) {
+  if (wall.kind == Wall::Kind::face) {
+    const double dist = (x.y - wall.face_y) * wall.face_ny;
+    return {{0.0, dist * wall.face_ny, 0.0}, dist};
+  }
+  const WallContact c = wall_contact(wall, Vec2{x.x, x.z});
+  return {{c.d.x, 0.0, c.d.z}, c.r};
+}
+
+inline bool wall_touches(const Wall& wall, const WallContact3& c, double radius) {
+  if (wall.kind != Wall::Kind::segment) return c.r < radius;
+  return dot(c.d, c.d) < radius * radius;
+}
+
+// The quasi-2D model's front (y = -depth/2, normal +y) and back (y = +depth/2, normal -y)
+// walls, in that order.
+inline Wall front_wall(double depth) {
+  return {Wall::Kind::face, {}, {}, {}, {}, -0.5 * depth, 1.0};
+}
+inline Wall back_wall(double depth) {
+  return {Wall::Kind::face, {}, {}, {}, {}, 0.5 * depth, -1.0};
 }
 
 } // namespace silo

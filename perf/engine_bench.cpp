@@ -41,7 +41,7 @@ World bed(std::size_t n, bool simd, std::uint64_t seed) {
     const std::size_t row = k / per_row, col = k % per_row;
     const double x = 0.5 * d + double(col) * a + (row % 2 ? 0.5 * a : 0.0) + u(g);
     const double z = 0.5 * d + 1e-4 * d + double(row) * hz + u(g);
-    p.add(std::uint32_t(k), x, z, 0, 0, 0, 0.5 * d, sphere_mass(0.5 * d, 2500.0));
+    p.add(std::uint32_t(k), {x, 0.0, z}, {}, {}, 0.5 * d, sphere_mass(0.5 * d, 2500.0));
   }
   std::vector<Wall> walls = {{Wall::Kind::plane, {0, 0}, {1, 0}, {}, {}},
                              {Wall::Kind::plane, {width, 0}, {-1, 0}, {}, {}},
@@ -113,8 +113,8 @@ int main(int argc, char** argv) {
       ContactStats st;
       for (int rep = 0; rep < 50; ++rep) {
         Pairs w = c;
-        const PlanarState s{w.x, w.z, w.vx, w.vz, w.w, w.r, w.m};
-        const PlanarForces f{w.fx, w.fz, w.t};
+        const ParticleState s{w.x, w.z, w.vx, w.vz, w.w, w.r, w.m};
+        const ParticleForces f{w.fx, w.fz, w.t};
         const PairListView l{w.i, w.j, w.sx, w.sz};
         const double t0 = now();
         st = mode == 0   ? pair_forces(law, s, l, f, 1e-5, true)
@@ -131,7 +131,7 @@ int main(int argc, char** argv) {
     // The second pass: each particle sums its pairs' results.
     double best = 1e300;
     for (int rep = 0; rep < 50; ++rep) {
-      const PlanarForces f{c.fx, c.fz, c.t};
+      const ParticleForces f{c.fx, c.fz, c.t};
       const double t0 = now();
       accumulate_pairs(start, slots, f, 0, c.x.size());
       best = std::min(best, now() - t0);

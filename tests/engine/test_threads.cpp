@@ -13,29 +13,42 @@
 
 #include "world.hpp"
 
+#include "wall_geometry.hpp"
+
 using namespace silo;
 
 namespace {
 
-World bed(bool simd) {
+// A loaded bed; spatial: the quasi-2D model, centres spread across a box 1.1 d deep with
+// in-plane spin axes and out-of-plane velocities, front and back walls.
+World bed(bool simd, bool spatial) {
   const double d = 1e-3, a = 0.9995 * d, hz = a * std::sqrt(3.0) / 2;
   const std::size_t n = 20000, per_row = 100;
   std::mt19937_64 g(5);
   std::uniform_real_distribution<double> u(-2e-4 * d, 2e-4 * d);
   Particles p;
+  p.spatial = spatial;
   for (std::size_t k = 0; k < n; ++k) {
     const std::size_t row = k / per_row, col = k % per_row;
     const double r = 0.5 * d * (1 + 0.1 * u(g) / d);
-    p.add(std::uint32_t((k * 7919) % n), // ids not in memory order
-          0.5 * d + double(col) * a + (row % 2 ? 0.5 * a : 0.0) + u(g),
-          0.5 * d + 1e-4 * d + double(row) * hz + u(g), 0.01 * u(g) / d, 0.0, 0.0, r,
-          sphere_mass(r, 2500.0));
+    const double x = 0.5 * d + double(col) * a + (row % 2 ? 0.5 * a : 0.0) + u(g);
+    const double z = 0.5 * d + 1e-4 * d + double(row) * hz + u(g);
+    const double vx = 0.01 * u(g) / d;
+    Vec3 pos{x, 0.0, z}, vel{vx, 0.0, 0.0}, spin{};
+    if (spatial) {
+      pos.y = 100.0 * u(g); // within +-0.02 d of the mid-plane: sphere pairs off the plane
+      vel.y = 0.01 * u(g) / d;
+      spin = {500.0 * u(g) / d, 0.0, 500.0 * u(g) / d};
+    }
+    p.add(std::uint32_t((k * 7919) % n), pos, vel, spin, r,
+          sphere_mass(r, 2500.0)); // ids not in memory order
   }
   const double width = (double(per_row) + 0.5) * a + 1e-4 * d;
   std::vector<Wall> walls = {{Wall::Kind::plane, {0, 0}, {1, 0}, {}, {}},
                              {Wall::Kind::plane, {width, 0}, {-1, 0}, {}, {}},
                              {Wall::Kind::segment, {}, {}, {0, 0}, {0.4 * width, 0}},
                              {Wall::Kind::segment, {}, {}, {0.6 * width, 0}, {width, 0}}};
+  if (spatial) walls.push_back(front_wall(1.1 * d)), walls.push_back(back_wall(1.1 * d));
   WorldConfig c;
   c.pair_law = mix(Material{}, Material{});
   c.wall_law = c.pair_law;
@@ -46,13 +59,13 @@ World bed(bool simd) {
   return World(std::move(p), walls, c);
 }
 
-std::vector<double> state_after(int threads, bool simd) {
+std::vector<double> state_after(int threads, bool simd, bool spatial = false) {
 #ifdef _OPENMP
   omp_set_num_threads(threads);
 #else
   (void)threads;
 #endif
-  World w = bed(simd);
+  World w = bed(simd, spatial);
   REQUIRE_FALSE(w.setup_forces().failed);
   for (int s = 0; s < 300; ++s) {
     if (s == 150) w.sort_by_cells();
@@ -66,6 +79,8 @@ std::vector<double> state_after(int threads, bool simd) {
     const std::size_t k = by_id[id];
     for (const auto* v : {&p.x, &p.z, &p.vx, &p.vz, &p.w, &p.fx, &p.fz, &p.t})
       out.push_back((*v)[k]);
+    if (spatial)
+      for (const auto* v : {&p.y, &p.vy, &p.wx, &p.wz, &p.fy, &p.tx, &p.tz}) out.push_back((*v)[k]);
   }
   out.push_back(double(w.contacts()));
   return out;
@@ -83,6 +98,28 @@ TEST_CASE("1, 2 and 3 threads and the scalar kernel give the same bits", "[engin
   }
   const auto scalar = state_after(2, false);
   CHECK(std::memcmp(one.data(), scalar.data(), one.size() * sizeof(double)) == 0);
+#ifdef _OPENMP
+  omp_set_num_threads(omp_get_num_procs());
+#endif
+}
+
+TEST_CASE("quasi-2D: 1, 2 and 3 threads and the scalar kernel give the same bits",
+          "[engine][threads][quasi2d]") {
+  const auto one = state_after(1, true, true);
+  CHECK(one.back() > 30000);
+  for (int threads : {2, 3}) {
+    const auto many = state_after(threads, true, true);
+    INFO(threads << " threads");
+    CHECK(std::memcmp(one.data(), many.data(), one.size() * sizeof(double)) == 0);
+  }
+  const auto scalar = state_after(2, false, true);
+  CHECK(std::memcmp(one.data(), scalar.data(), one.size() * sizeof(double)) == 0);
+  // The out-of-plane state really moved: forces across the box and in-plane spin torques.
+  double fy = 0, tx = 0;
+  for (std::size_t k = 0; k + 1 < one.size(); k += 15)
+    fy = std::max(fy, std::fabs(one[k + 12])), tx = std::max(tx, std::fabs(one[k + 13]));
+  CHECK(fy > 0.0);
+  CHECK(tx > 0.0);
 #ifdef _OPENMP
   omp_set_num_threads(omp_get_num_procs());
 #endif

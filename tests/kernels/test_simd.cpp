@@ -66,16 +66,16 @@ template <class LawPass> ContactStats two_pass(Case& c, LawPass law_pass) {
   pair_incidence(c.i, c.j, c.x.size(), start, slot_of);
   std::vector<PairSlot> slots(2 * c.i.size(), PairSlot{1.0, 1.0, 1.0, 7}); // stale contents
   const PairResults res{slots, slot_of};
-  const PlanarState s{c.x, c.z, c.vx, c.vz, c.w, c.r, c.m};
+  const ParticleState s{c.x, c.z, c.vx, c.vz, c.w, c.r, c.m};
   const PairListView list{c.i, c.j, c.sx, c.sz};
   const ContactStats st = law_pass(s, list, res);
   // The forces start at zero (as after the engine's fill): accumulate_pairs sets the sums.
-  accumulate_pairs(start, slots, PlanarForces{c.fx, c.fz, c.t}, 0, c.x.size());
+  accumulate_pairs(start, slots, ParticleForces{c.fx, c.fz, c.t}, 0, c.x.size());
   return st;
 }
 
 template <class Arch> ContactStats run_arch(const ContactLaw& law, Case& c, double dt, bool upd) {
-  return two_pass(c, [&](const PlanarState& s, PairListView list, const PairResults& res) {
+  return two_pass(c, [&](const ParticleState& s, PairListView list, const PairResults& res) {
     const std::size_t n = list.i.size();
     const std::size_t width = Arch::alignment() / sizeof(double);
     const std::size_t full = n - n % width;
@@ -110,9 +110,9 @@ TEST_CASE("SIMD pair kernel equals the scalar kernel bit for bit", "[kernels][si
       const Case base = make_case(pairs, 100 + std::uint64_t(variant));
       Case ref = base;
       const ContactStats rs =
-          pair_forces(law, PlanarState{ref.x, ref.z, ref.vx, ref.vz, ref.w, ref.r, ref.m},
+          pair_forces(law, ParticleState{ref.x, ref.z, ref.vx, ref.vz, ref.w, ref.r, ref.m},
                       PairListView{ref.i, ref.j, ref.sx, ref.sz},
-                      PlanarForces{ref.fx, ref.fz, ref.t}, dt, update);
+                      ParticleForces{ref.fx, ref.fz, ref.t}, dt, update);
       REQUIRE(rs.contacts > pairs / 3); // both sides of touching are represented
       auto check = [&](const char* name, auto run) {
         Case c = base;
@@ -137,12 +137,12 @@ TEST_CASE("SIMD pair kernel equals the scalar kernel bit for bit", "[kernels][si
       if (avail.avx512f)
         check("avx512f", [&](Case& c) { return run_arch<xsimd::avx512f>(law, c, dt, update); });
       check("scalar two-pass", [&](Case& c) {
-        return two_pass(c, [&](const PlanarState& s, PairListView l, const PairResults& r) {
+        return two_pass(c, [&](const ParticleState& s, PairListView l, const PairResults& r) {
           return pair_results(law, s, l, r, 0, l.i.size(), dt, update);
         });
       });
       check("dispatched", [&](Case& c) {
-        return two_pass(c, [&](const PlanarState& s, PairListView l, const PairResults& r) {
+        return two_pass(c, [&](const ParticleState& s, PairListView l, const PairResults& r) {
           // In uneven chunks, as threads could take them: the results do not depend on it.
           ContactStats st = pair_results_simd(law, s, l, r, 0, 37, dt, update);
           merge(st, pair_results_simd(law, s, l, r, 37, l.i.size(), dt, update));

@@ -17,11 +17,11 @@ Vec2 wall_force(const Wall& wall, double x, double z, double* torque = nullptr) 
   std::vector<double> px{x}, pz{z}, vx{0.0}, vz{0.0}, w{0.0}, r{0.5e-3},
       m{sphere_mass(0.5e-3, 2500)};
   std::vector<double> fx{0.0}, fz{0.0}, t{0.0}, sx{0.0}, sz{0.0};
-  PlanarState s{px, pz, vx, vz, w, r, m};
-  PlanarForces f{fx, fz, t};
+  ParticleState s{px, pz, vx, vz, w, r, m};
+  ParticleForces f{fx, fz, t};
   std::vector<std::uint32_t> near;
-  wall_near_list(wall, s, 1e-4, near, sx, sz);
-  wall_forces(mix(Material{}, Material{}), wall, s, near, sx, sz, f, 1e-5, true);
+  wall_near_list(wall, s, 1e-4, near, {sx, sz});
+  wall_forces(mix(Material{}, Material{}), wall, s, near, {sx, sz}, f, 1e-5, true);
   if (torque) *torque = t[0];
   return {fx[0], fz[0]};
 }

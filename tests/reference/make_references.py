@@ -8,10 +8,17 @@ scene (TOML). Debian's `liggghts` runs the deck and dumps every particle every s
 significant digits; the dump, the deck and the scene are committed side by side in cases/.
 
     python3 tests/reference/make_references.py      # needs `apt-get install liggghts`
+    python3 tests/reference/make_references.py 'q3d_*'     # only the cases matching a pattern
+
+The quasi-2D cases (names q3d_*) are 3-D: centres anywhere between a front and a back plane
+wall at y = -depth/2 and y = +depth/2 (depth = depth_d x the largest diameter), velocities and
+spins with three components, as silo's `model = "quasi2d"` scenes; their deck puts the
+`yplane` walls after the scene's walls, the engine's order, and dumps all three components.
 
 The dumped fx, fz include gravity (LIGGGHTS adds m g to the force array); the test removes it.
+Gravity is along -z in every case, so fy never holds any.
 """
-import math, os, subprocess, sys
+import fnmatch, math, os, subprocess, sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 OUT = os.path.join(HERE, "cases")
@@ -112,39 +119,179 @@ def scene(c):
               f"normal = [{fmt(n[0])}, {fmt(n[1])}]"]
     return "\n".join(L) + "\n"
 
-def main():
-    os.makedirs(OUT, exist_ok=True)
-    for c in CASES:
-        base = os.path.join(OUT, c["name"])
-        with open(base + ".in", "w") as f:
-            f.write(deck(c, c["name"] + ".dump"))
-        with open(base + ".data", "w") as f:
-            f.write(data(c))
-        with open(base + ".toml", "w") as f:
-            f.write(scene(c))
-        subprocess.run(["liggghts", "-in", c["name"] + ".in", "-log", "none", "-echo", "none",
-                        "-screen", "none"], cwd=OUT, check=True)
-        # Keep only the numeric rows: "step" then one row per atom.
-        rows, step = [], None
-        with open(base + ".dump") as f:
-            lines = f.read().splitlines()
-        i = 0
-        while i < len(lines):
-            if lines[i].startswith("ITEM: TIMESTEP"):
-                step = int(lines[i + 1]); i += 2
-            elif lines[i].startswith("ITEM: NUMBER OF ATOMS"):
-                n = int(lines[i + 1]); i += 2
-            elif lines[i].startswith("ITEM: ATOMS"):
-                for k in range(n):
-                    rows.append(f"{step} {lines[i + 1 + k]}")
-                i += 1 + n
-            else:
-                i += 1
-        with open(base + ".dat", "w") as f:
+# Quasi-2D cases (silo's model = "quasi2d"): 3-D centres between the front wall y = -depth/2
+# (normal +y) and the back wall y = +depth/2 (normal -y), depth = depth_d x the largest
+# diameter. particles: (diameter, (x, y, z), (vx, vy, vz), (omega_x, omega_y, omega_z)).
+CASES3D = []
+
+def case3d(name, doc, particles, depth_d, walls=(), g=0.0, dt=1e-5, steps=200, e=0.3, mu=0.5,
+           box=(-0.01, 0.01, -0.01, 0.01), skin=0.0002):
+    c = dict(name=name, doc=doc, particles=particles, depth_d=depth_d, walls=walls, g=g, dt=dt,
+             steps=steps, e=e, mu=mu, box=box, skin=skin, liggghts_default=False, q3d=True)
+    check_start3d(c)
+    CASES3D.append(c)
+
+def half_depth(c):
+    # The engine's depth: depth_d x the largest diameter; the walls at -/+ half of it.
+    return 0.5 * (c["depth_d"] * max(p[0] for p in c["particles"]))
+
+def check_start3d(c, spare=2e-6):
+    """Refuses a start in contact (or closer than `spare`) and a wall outside the data box."""
+    xlo, xhi, zlo, zhi = c["box"]
+    h = half_depth(c)
+    assert h < 0.01, c["name"] + ": the front/back walls lie outside the data box (y = +-0.01)"
+    P = c["particles"]
+    for i, (d, (x, y, z), v, w) in enumerate(P):
+        R = 0.5 * d
+        assert abs(y) + R < h - spare, f"{c['name']}: particle {i} touches a face wall"
+        assert xlo < x < xhi and zlo < z < zhi, f"{c['name']}: particle {i} outside the box"
+        for wall in c["walls"]:
+            gap = {"zlo": z - zlo, "xlo": x - xlo, "xhi": xhi - x}[wall] - R
+            assert gap > spare, f"{c['name']}: particle {i} touches wall {wall}"
+        for j in range(i):
+            dj, pj, _, _ = P[j]
+            assert math.dist((x, y, z), pj) > R + 0.5 * dj + spare, \
+                f"{c['name']}: particles {j} and {i} start in contact"
+
+# 1. Oblique impact of unequal spheres whose line of centres is 35 degrees out of the x-z
+#    plane (azimuth 20 degrees in x-z), 3-D spins; the faces are far (depth 12 mm).
+case3d("q3d_pair_out_of_plane",
+       "quasi-2D: unequal spinning spheres (0.9, 1.2 mm), oblique impact with the line of "
+       "centres 35 deg out of the x-z plane, 3-D spins, no gravity, faces far away",
+       [(0.9e-3, (-0.3487e-3, -0.25983e-3, -0.12692e-3), (0.25, 0.12, 0.02),
+         (200.0, -300.0, 150.0)),
+        (1.2e-3, (0.46416e-3, 0.34587e-3, 0.16894e-3), (-0.1, -0.08, 0.06),
+         (-150.0, 100.0, 250.0))],
+       depth_d=10.0, steps=150, mu=0.3)
+# 2. A sphere crosses the 0.1 mm gap between the faces: front wall at once (4.3 um gap), back
+#    wall after the rebound; spins about x and z make it slide on both faces (tq x and z).
+#    The start avoids a step at which the distance to a wall equals R exactly: LIGGGHTS counts
+#    that as a wall contact (fix wall/gran: no contact only while distance - R > 0), with zero
+#    force but a shear increment, where silo (and LIGGGHTS' pairs) need a strict overlap; from
+#    y = -0.046 mm the sphere lands on such a tie at step 2 and the step-3 tangential force
+#    differs by 14 %.
+case3d("q3d_face_hits",
+       "quasi-2D: a sphere with vy < 0 and spin about x and z hits the front wall, rebounds, "
+       "then hits the back wall (depth_d = 1.1), under gravity",
+       [(1e-3, (0.0, -0.0457e-3, 0.0), (0.05, -0.2, 0.0), (300.0, 50.0, -400.0))],
+       depth_d=1.1, g=9.81, steps=400, mu=0.3)
+# 3. Spin about the in-plane axis x on the floor: friction drives the sphere along -y into
+#    the front wall, where it keeps rolling/sliding against floor and face at once.
+case3d("q3d_inplane_axis_spin",
+       "quasi-2D: a sphere spinning about x (500 rad/s) dropped onto the plane z = 0; floor "
+       "friction drives it along -y into the front wall (depth_d = 1.1)",
+       [(1e-3, (0.0, 0.0, 0.5e-3 + 5e-6), (0.02, 0.0, -0.02), (500.0, 0.0, 0.0))],
+       depth_d=1.1, walls=("zlo",), g=9.81, steps=1500, mu=0.5, box=(-0.01, 0.01, 0.0, 0.01))
+# 4. The planar pile's nine spheres, between faces 1.32 mm apart (1.1 x the largest, 1.2 mm),
+#    with small y offsets, vy and 3-D spins.
+case3d("q3d_pile",
+       "quasi-2D: nine polydisperse spheres (0.85-1.2 mm) between the faces (depth_d = 1.1), "
+       "small y offsets, dropped into a box of three planes under gravity: many simultaneous "
+       "pair and face contacts",
+       [(1.0e-3, (1.0e-3, -0.044e-3, 0.6e-3), (0.0, -0.035, -0.1), (18.0, 0.0, -51.0)),
+        (1.1e-3, (2.1e-3, 0.006e-3, 0.7e-3), (0.05, -0.013, -0.1), (-53.0, 20.0, 1.0)),
+        (0.9e-3, (3.15e-3, -0.152e-3, 0.5e-3), (-0.05, -0.007, 0.0), (-52.0, 0.0, -49.0)),
+        (1.0e-3, (1.5e-3, -0.019e-3, 1.6e-3), (0.1, 0.033, -0.2), (-45.0, -30.0, -33.0)),
+        (1.2e-3, (2.6e-3, 0.011e-3, 1.75e-3), (-0.1, 0.045, -0.25), (9.0, 0.0, -12.0)),
+        (0.95e-3, (3.7e-3, 0.137e-3, 1.55e-3), (0.0, -0.045, -0.1), (43.0, 0.0, -25.0)),
+        (1.0e-3, (1.0e-3, -0.088e-3, 2.7e-3), (0.0, -0.038, -0.3), (-23.0, 50.0, 38.0)),
+        (1.05e-3, (2.1e-3, -0.066e-3, 2.9e-3), (0.02, 0.008, -0.3), (17.0, 0.0, -15.0)),
+        (0.85e-3, (3.2e-3, 0.018e-3, 2.75e-3), (-0.2, -0.044, -0.3), (-53.0, 0.0, -35.0))],
+       depth_d=1.1, walls=("zlo", "xlo", "xhi"), g=9.81, steps=3000, e=0.5, mu=0.5,
+       box=(0.0, 4.5e-3, 0.0, 0.02))
+
+COLUMNS3D = "id x y z vx vy vz omegax omegay omegaz fx fy fz tqx tqy tqz mass"
+
+def deck3d(c, dump):
+    L = deck(c, dump).splitlines()
+    # The same deck up to the walls; then the faces after the scene's walls (the engine's
+    # order: forces are summed in that order) and the 3-D dump.
+    h = half_depth(c)
+    at = next(i for i, l in enumerate(L) if l.startswith("fix grav") or l.startswith("fix integr"))
+    L[at:at] = [f"fix wfront all wall/gran model hertz tangential history primitive type 1 "
+                f"yplane {fmt(-h)}",
+                f"fix wback all wall/gran model hertz tangential history primitive type 1 "
+                f"yplane {fmt(h)}"]
+    k = next(i for i, l in enumerate(L) if l.startswith("dump d "))
+    L[k] = f"dump d all custom 1 {dump} {COLUMNS3D}"
+    L[k + 1] = 'dump_modify d sort id format "%d' + " %.17g" * 16 + '"'
+    return "\n".join(L) + "\n"
+
+def data3d(c):
+    xlo, xhi, zlo, zhi = c["box"]
+    P = c["particles"]
+    L = ["LIGGGHTS data file, generated by make_references.py", "", f"{len(P)} atoms",
+         "1 atom types", "", f"{fmt(xlo)} {fmt(xhi)} xlo xhi", "-0.01 0.01 ylo yhi",
+         f"{fmt(zlo)} {fmt(zhi)} zlo zhi", "", "Atoms", ""]
+    L += [f"{k} 1 {fmt(d)} 2500 " + " ".join(map(fmt, x))
+          for k, (d, x, v, w) in enumerate(P, 1)]
+    L += ["", "Velocities", ""]
+    L += [f"{k} " + " ".join(map(fmt, v + w)) for k, (d, x, v, w) in enumerate(P, 1)]
+    return "\n".join(L) + "\n"
+
+def scene3d(c):
+    L = scene(dict(c, particles=())).splitlines()
+    L[1:2] = ['model = "quasi2d"', f"depth_d = {fmt(c['depth_d'])}"]
+    vec = lambda v: "[" + ", ".join(map(fmt, v)) + "]"
+    k = next(i for i, l in enumerate(L) if l == "[[walls]]") if c["walls"] else len(L)
+    P = []
+    for (d, x, v, w) in c["particles"]:
+        P += ["[[particles]]", f"diameter = {fmt(d)}", f"position = {vec(x)}",
+              f"velocity = {vec(v)}", f"omega = {vec(w)}"]
+    L[k:k] = P
+    return "\n".join(L) + "\n"
+
+def parse_dump(path):
+    """The numeric rows of a LIGGGHTS dump: "step" then one row per atom."""
+    rows, step = [], None
+    with open(path) as f:
+        lines = f.read().splitlines()
+    i = 0
+    while i < len(lines):
+        if lines[i].startswith("ITEM: TIMESTEP"):
+            step = int(lines[i + 1]); i += 2
+        elif lines[i].startswith("ITEM: NUMBER OF ATOMS"):
+            n = int(lines[i + 1]); i += 2
+        elif lines[i].startswith("ITEM: ATOMS"):
+            for k in range(n):
+                rows.append(f"{step} {lines[i + 1 + k]}")
+            i += 1 + n
+        else:
+            i += 1
+    return rows
+
+def generate(c):
+    base = os.path.join(OUT, c["name"])
+    q3d = c.get("q3d", False)
+    with open(base + ".in", "w") as f:
+        f.write((deck3d if q3d else deck)(c, c["name"] + ".dump"))
+    with open(base + ".data", "w") as f:
+        f.write((data3d if q3d else data)(c))
+    with open(base + ".toml", "w") as f:
+        f.write((scene3d if q3d else scene)(c))
+    subprocess.run(["liggghts", "-in", c["name"] + ".in", "-log", "none", "-echo", "none",
+                    "-screen", "none"], cwd=OUT, check=True)
+    rows = parse_dump(base + ".dump")
+    assert len(rows) == (c["steps"] + 1) * len(c["particles"]), c["name"] + ": atoms lost"
+    with open(base + ".dat", "w") as f:
+        if q3d:
+            f.write(f"# step {COLUMNS3D}  (LIGGGHTS 3.8.0, fx fy fz with gravity)\n")
+        else:
             f.write("# step id x z vx vz omegay fx fz tqy mass  (LIGGGHTS 3.8.0, fx fz with gravity)\n")
-            f.write("\n".join(rows) + "\n")
-        os.remove(base + ".dump")
-        print(c["name"], len(rows), "rows")
+        f.write("\n".join(rows) + "\n")
+    os.remove(base + ".dump")
+    print(c["name"], len(rows), "rows")
+
+def main():
+    # Arguments: shell-style patterns of case names (none: every case).
+    patterns = sys.argv[1:] or ["*"]
+    selected = [c for c in CASES + CASES3D if any(fnmatch.fnmatchcase(c["name"], p) for p in patterns)]
+    if not selected:
+        sys.exit("no case matches " + " ".join(patterns) + "; cases: " +
+                 " ".join(c["name"] for c in CASES + CASES3D))
+    os.makedirs(OUT, exist_ok=True)
+    for c in selected:
+        generate(c)
 
 if __name__ == "__main__":
     main()
