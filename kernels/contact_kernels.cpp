@@ -177,16 +177,33 @@ ContactStats pair_results_t(const ContactLaw& law, const ParticleState& p, PairL
   return stats;
 }
 
-template <bool S>
-ContactStats wall_forces_t(const ContactLaw& law, const Wall& wall, const ParticleState& p,
-                           std::span<const std::uint32_t> near, const ShearView& s,
-                           const ParticleForces& f, double dt, bool update_shear,
-                           std::span<double> out_fx, std::span<double> out_fz) {
+// Where particle i touches the wall: the general definition (wall_geometry.hpp), or for the
+// quasi-2D model's front and back walls the same arithmetic without the per-particle choice
+// of the wall's kind (every particle is within their reach).
+template <bool S> struct AnyWall {
+  const Wall& wall;
+  auto operator()(const ParticleState& p, std::size_t i) const {
+    return wall_contact(wall, position<S>(p, i));
+  }
+};
+struct Face {
+  const Wall& wall;
+  WallContact3 operator()(const ParticleState& p, std::size_t i) const {
+    const double dist = (p.y[i] - wall.face_y) * wall.face_ny;
+    return {{0.0, dist * wall.face_ny, 0.0}, dist};
+  }
+};
+
+template <bool S, class Geometry>
+ContactStats wall_forces_t(const ContactLaw& law, const Wall& wall, Geometry contact,
+                           const ParticleState& p, std::span<const std::uint32_t> near,
+                           const ShearView& s, const ParticleForces& f, double dt,
+                           bool update_shear, std::span<double> out_fx, std::span<double> out_fz) {
   ContactStats stats;
   const bool out_x = !out_fx.empty(), out_z = !out_fz.empty();
   for (const std::size_t i : near) {
     const double ri = p.radius[i];
-    const auto wc = wall_contact(wall, position<S>(p, i));
+    const auto wc = contact(p, i);
     if (!wall_touches(wall, wc, ri)) {
       zero<S>(s.x, s.y, s.z, i);
       if (out_x) out_fx[i] = 0.0;
@@ -296,9 +313,14 @@ ContactStats wall_forces(const ContactLaw& law, const Wall& wall, const Particle
                          std::span<const std::uint32_t> near, const ShearView& s,
                          const ParticleForces& f, double dt, bool update_shear,
                          std::span<double> out_fx, std::span<double> out_fz) {
-  return p.spatial()
-             ? wall_forces_t<true>(law, wall, p, near, s, f, dt, update_shear, out_fx, out_fz)
-             : wall_forces_t<false>(law, wall, p, near, s, f, dt, update_shear, out_fx, out_fz);
+  if (!p.spatial())
+    return wall_forces_t<false>(law, wall, AnyWall<false>{wall}, p, near, s, f, dt, update_shear,
+                                out_fx, out_fz);
+  if (wall.kind == Wall::Kind::face)
+    return wall_forces_t<true>(law, wall, Face{wall}, p, near, s, f, dt, update_shear, out_fx,
+                               out_fz);
+  return wall_forces_t<true>(law, wall, AnyWall<true>{wall}, p, near, s, f, dt, update_shear,
+                             out_fx, out_fz);
 }
 
 void wall_near_list(const Wall& wall, const ParticleState& p, double reach,

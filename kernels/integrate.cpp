@@ -2,7 +2,11 @@
 
 namespace silo {
 
-void kick(const ParticleState& p, const ParticleForces& f, Vec2 gravity, double dt) {
+namespace {
+// S: the quasi-2D model's out-of-plane components too (gravity has no y component; the inertia
+// of a sphere is isotropic, so every spin component is kicked alike).
+template <bool S>
+void kick_t(const ParticleState& p, const ParticleForces& f, Vec2 gravity, double dt) {
   const double dtf = 0.5 * dt;
   const double dtf_rotate = dtf / 0.4; // 1 / (2/5): sphere inertia
   const std::size_t n = p.x.size();
@@ -17,29 +21,36 @@ void kick(const ParticleState& p, const ParticleForces& f, Vec2 gravity, double 
     p.vz[i] += dtfm * fz;
     const double dti_rotate = dtf_rotate / (r * r * m);
     p.w[i] += dti_rotate * f.t[i];
+    if constexpr (S) {
+      p.vy[i] += dtfm * f.fy[i];
+      p.wx[i] += dti_rotate * f.tx[i];
+      p.wz[i] += dti_rotate * f.tz[i];
+    }
   }
-  if (!p.spatial()) return;
-  // The quasi-2D model's out-of-plane components (gravity has no y component; the inertia of
-  // a sphere is isotropic, so every spin component is kicked alike).
-  for (std::size_t i = 0; i < n; ++i) {
-    const double m = p.mass[i];
-    const double r = p.radius[i];
-    const double dtfm = dtf / m;
-    p.vy[i] += dtfm * f.fy[i];
-    const double dti_rotate = dtf_rotate / (r * r * m);
-    p.wx[i] += dti_rotate * f.tx[i];
-    p.wz[i] += dti_rotate * f.tz[i];
-  }
+}
+} // namespace
+
+void kick(const ParticleState& p, const ParticleForces& f, Vec2 gravity, double dt) {
+  if (p.spatial())
+    kick_t<true>(p, f, gravity, dt);
+  else
+    kick_t<false>(p, f, gravity, dt);
 }
 
 void drift(const ParticleState& p, double dt) {
   const std::size_t n = p.x.size();
+  if (p.spatial()) {
+    for (std::size_t i = 0; i < n; ++i) {
+      p.x[i] += dt * p.vx[i];
+      p.y[i] += dt * p.vy[i];
+      p.z[i] += dt * p.vz[i];
+    }
+    return;
+  }
   for (std::size_t i = 0; i < n; ++i) {
     p.x[i] += dt * p.vx[i];
     p.z[i] += dt * p.vz[i];
   }
-  if (!p.spatial()) return;
-  for (std::size_t i = 0; i < n; ++i) p.y[i] += dt * p.vy[i];
 }
 
 } // namespace silo

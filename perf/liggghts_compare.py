@@ -13,6 +13,11 @@ silo reads a TOML scene with the particles listed; LIGGGHTS reads a data file an
 same skin (0.1 d) and write nothing during the run.
 
     python3 perf/liggghts_compare.py [--build build] [--steps 4000] [--out runs/compare]
+    python3 perf/liggghts_compare.py --model quasi2d [--packing FILE] --out runs/compare_q2d
+
+--model quasi2d runs the quasi-2D model (spheres between front and back walls 1.1 d apart,
+centres in 3-D; LIGGGHTS: the same deck with two yplane walls). --packing starts from a settled
+packing saved by `silo_run --save-packing` (of the model asked for) instead of settling anew.
 
 Prints a Markdown table; docs/speed.md has the committed results.
 """
@@ -26,7 +31,10 @@ def sh(cmd, **kw):
     return subprocess.run(cmd, shell=True, check=True, capture_output=True, text=True, **kw)
 
 
-def settled_packing(build, out):
+DEPTH_D = 1.1
+
+
+def settled_packing(build, out, model, packing):
     """Positions and radii of a settled reference packing (silo_run, then the first averages
     frame right after opening), cached in out/packing.csv."""
     path = os.path.join(out, "packing.csv")
@@ -35,32 +43,36 @@ def settled_packing(build, out):
     os.makedirs(out, exist_ok=True)
     scene = os.path.join(out, "settle.toml")
     with open(scene, "w") as f:
-        f.write(f"[silo]\nwidth_d = {W_D}\nheight_d = {H_D}\noutlet_d = {OUTLET_D}\n"
+        f.write(f"model = \"{model}\"\n[silo]\nwidth_d = {W_D}\nheight_d = {H_D}\noutlet_d = {OUTLET_D}\n"
                 f"particles = {N}\n[protocol]\nwarmup_steps = 0\n[record]\n"
                 "consecutive_frames = 0\naverage_frames = 1\n[output]\nprecision = \"lossless\"\n")
-    sh(f"{build}/engine/silo_run {scene} --quiet --out {out}/settle")
+    start = f" --from-packing {packing}" if packing else ""
+    sh(f"{build}/engine/silo_run {scene} --quiet --out {out}/settle{start}")
     sh(f"{build}/replay/silo_replay {out}/settle/traj.bin --export csv --recording averages "
        f"--out {out}/settle")
     rows = list(csv.DictReader(open(os.path.join(out, "settle", "traj.csv"))))
     # Radii from the trajectory header via the info text is awkward; the scene is monodisperse
     # by default (polydispersity 0): every radius is d/2.
     with open(path, "w") as f:
-        f.write("id,x,z\n")
+        f.write("id,x,y,z\n")
         for r in rows:
-            f.write(f"{r['id']},{r['x']},{r['z']}\n")
+            f.write(f"{r['id']},{r['x']},{r.get('y', '0')},{r['z']}\n")
     return list(csv.DictReader(open(path)))
 
 
-def silo_scene(rows, kind, steps, path):
+def silo_scene(rows, kind, steps, path, model):
     w, a, b = W_D * D_M, 0.5 * (W_D - OUTLET_D) * D_M, 0.5 * (W_D + OUTLET_D) * D_M
+    q2d = model == "quasi2d"
     with open(path, "w") as f:
+        f.write(f"model = \"{model}\"\n" + (f"depth_d = {DEPTH_D}\n" if q2d else ""))
         f.write("[material]\ndensity = 2500.0\nyoungs_modulus = 5.0e6\npoisson_ratio = 0.45\n"
                 "restitution = 0.3\nfriction = 0.5\n[time]\ndt = 1.0e-5\n"
                 f"steps = {steps}\n[gravity]\ng = [0.0, -9.81]\n[output]\n"
                 f"every_steps = {steps}\n[neighbour]\nskin = {0.1 * D_M}\nsort_every = 1000\n"
                 "[checks]\ninitial_overlap_max = 0.05  # the settled bed is compressed by its weight\n")
         for r in rows:
-            f.write(f"[[particles]]\ndiameter = {D_M}\nposition = [{r['x']}, {r['z']}]\n")
+            pos = f"[{r['x']}, {r['y']}, {r['z']}]" if q2d else f"[{r['x']}, {r['z']}]"
+            f.write(f"[[particles]]\ndiameter = {D_M}\nposition = {pos}\n")
         f.write("[[walls]]\ntype = \"plane\"\npoint = [0.0, 0.0]\nnormal = [1.0, 0.0]\n")
         f.write(f"[[walls]]\ntype = \"plane\"\npoint = [{w}, 0.0]\nnormal = [-1.0, 0.0]\n")
         if kind == "bed":
@@ -70,7 +82,7 @@ def silo_scene(rows, kind, steps, path):
             f.write(f"[[walls]]\ntype = \"segment\"\nfrom = [{b}, 0.0]\nto = [{w}, 0.0]\n")
 
 
-def liggghts_case(rows, kind, steps, dir_):
+def liggghts_case(rows, kind, steps, dir_, model):
     w, a, b = W_D * D_M, 0.5 * (W_D - OUTLET_D) * D_M, 0.5 * (W_D + OUTLET_D) * D_M
     zmax = max(float(r["z"]) for r in rows) + 2 * D_M
     with open(os.path.join(dir_, f"{kind}.data"), "w") as f:
@@ -78,7 +90,7 @@ def liggghts_case(rows, kind, steps, dir_):
                 f"1 atom types\n\n{-0.01 * w} {1.01 * w} xlo xhi\n{-D_M} {D_M} ylo yhi\n"
                 f"{-30 * D_M} {zmax} zlo zhi\n\nAtoms\n\n")
         for k, r in enumerate(rows):
-            f.write(f"{k + 1} 1 {D_M} 2500 {r['x']} 0 {r['z']}\n")
+            f.write(f"{k + 1} 1 {D_M} 2500 {r['x']} {r['y'] if model == 'quasi2d' else 0} {r['z']}\n")
     if kind == "discharge":
         # The bottom: two strips z = 0, x in [0, a] and [b, W], y across the box.
         def strip(x0, x1):
@@ -93,6 +105,10 @@ def liggghts_case(rows, kind, steps, dir_):
               if kind == "bed" else
               "fix cad all mesh/surface file bottom.stl type 1\n"
               "fix w2 all wall/gran model hertz tangential history mesh n_meshes 1 meshes cad\n")
+    half = 0.5 * DEPTH_D * D_M
+    faces = (f"fix w3 all wall/gran model hertz tangential history primitive type 1 yplane {-half}\n"
+             f"fix w4 all wall/gran model hertz tangential history primitive type 1 yplane {half}\n"
+             if model == "quasi2d" else "")
     with open(os.path.join(dir_, f"{kind}.in"), "w") as f:
         f.write(f"""# written by perf/liggghts_compare.py: the settled reference packing, {kind}
 atom_style granular
@@ -113,7 +129,7 @@ pair_coeff * *
 timestep 1e-05
 fix w0 all wall/gran model hertz tangential history primitive type 1 xplane 0.0
 fix w1 all wall/gran model hertz tangential history primitive type 1 xplane {w}
-{bottom}fix grav all gravity 9.81 vector 0 0 -1
+{bottom}{faces}fix grav all gravity 9.81 vector 0 0 -1
 fix integr all nve/sphere
 thermo {steps}
 run {steps}
@@ -125,19 +141,22 @@ def main():
     ap.add_argument("--build", default="build")
     ap.add_argument("--steps", type=int, default=4000)
     ap.add_argument("--out", default="runs/compare")
+    ap.add_argument("--model", default="planar", choices=["planar", "quasi2d"])
+    ap.add_argument("--packing", default="")
     args = ap.parse_args()
-    rows = settled_packing(args.build, args.out)
-    deck_dir = os.path.join(os.path.dirname(os.path.abspath(__file__)), "liggghts")
+    rows = settled_packing(args.build, args.out, args.model, args.packing)
+    deck_dir = os.path.join(os.path.dirname(os.path.abspath(__file__)), "liggghts",
+                            "" if args.model == "planar" else "quasi2d")
     os.makedirs(deck_dir, exist_ok=True)
-    print(f"{len(rows)} particles, {args.steps} steps, one thread each\n")
+    print(f"{len(rows)} particles, {args.steps} steps, one thread each, model {args.model}\n")
     print("| scene | silo (particle-steps/s) | LIGGGHTS 3.8 (particle-steps/s) | ratio |")
     print("|---|---|---|---|")
     for kind in ("bed", "discharge"):
         scene = os.path.join(args.out, f"{kind}.toml")
-        silo_scene(rows, kind, args.steps, scene)
+        silo_scene(rows, kind, args.steps, scene, args.model)
         r = sh(f"OMP_NUM_THREADS=1 {args.build}/engine/silo_run {scene} --out {args.out}/{kind}.bin")
         silo_rate = float(re.search(r"([0-9.e+]+) particle-steps/s", r.stdout).group(1))
-        liggghts_case(rows, kind, args.steps, deck_dir)
+        liggghts_case(rows, kind, args.steps, deck_dir, args.model)
         r = sh(f"liggghts -in {kind}.in -log none -echo none", cwd=deck_dir)
         m = re.search(r"Loop time of ([0-9.e+-]+) on 1 procs for (\d+) steps with (\d+) atoms", r.stdout)
         loop, nsteps, atoms = float(m.group(1)), int(m.group(2)), int(m.group(3))
