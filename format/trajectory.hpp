@@ -1,8 +1,9 @@
 #pragma once
-// The trajectory file, version 3: frames grouped in zstd-compressed, checksummed chunks, a
-// footer index for random access, fixed-point quantisation at a declared precision per
-// quantity (or lossless), deltas between frames. One definition shared by the writer (engine)
-// and the reader (replay); the byte layout is in docs/trajectory-format.md.
+// The trajectory file, versions 3 (planar) and 4 (quasi-2D: the y quantities too): frames grouped
+// in zstd-compressed, checksummed chunks, a footer index for random access, fixed-point
+// quantisation at a declared precision per quantity (or lossless), deltas between frames. One
+// definition shared by the writer (engine) and the reader (replay); the byte layout is in
+// docs/trajectory-format.md.
 #include <cstdint>
 #include <cstdio>
 #include <memory>

@@ -43,7 +43,40 @@ SiloGeometry SiloGeometry::of(const TrajectoryHeader& h) {
   g.stride = std::uint64_t(num("record", "stride_steps"));
   g.seed = std::uint64_t(num("protocol", "seed"));
   g.dt = h.dt;
+  g.model = h.model;
+  if (g.quasi2d()) {
+    auto depth = t["depth_d"].value<double>();
+    if (!depth)
+      throw ReplayError("the trajectory's scene lacks depth_d (a quasi2d scene states the "
+                        "distance between its front and back walls)");
+    g.depth_d = *depth, g.depth = *depth * g.d;
+  } else if (h.model != "planar") {
+    throw ReplayError("the trajectory's model is \"" + h.model +
+                      "\": silo_replay knows \"planar\" and \"quasi2d\"");
+  }
   return g;
+}
+
+std::string describe_model(const TrajectoryHeader& h) {
+  if (h.model != "quasi2d") return h.model;
+  std::string out = h.model;
+  toml::table t;
+  try {
+    t = toml::parse(h.scene_toml);
+  } catch (const toml::parse_error&) {
+    return out + ", depth unknown (the stored scene does not parse)";
+  }
+  const auto depth_d = t["depth_d"].value<double>();
+  if (!depth_d) return out + ", depth unknown (the stored scene has no depth_d)";
+  // The unit of depth_d: silo.diameter in a silo scene, the largest particle otherwise.
+  double unit = 0;
+  if (auto d = t["silo"]["diameter"].value<double>())
+    unit = *d;
+  else
+    for (double r : h.radius) unit = std::max(unit, 2 * r);
+  char buf[160];
+  std::snprintf(buf, sizeof buf, ", depth %g d = %g m", *depth_d, *depth_d * unit);
+  return out + buf;
 }
 
 namespace {
@@ -105,6 +138,7 @@ Analysis::Analysis(const TrajectoryHeader& h, const AnalysisOptions& opt) : h_(h
   if (consecutive_ == UINT32_MAX)
     throw ReplayError("the trajectory has no `consecutive` recording");
   teleported_.assign(h.radius.size(), 0);
+  spatial_ = g.quasi2d();
   nlayer_ = std::max<std::size_t>(1, std::size_t(std::floor(r_.window_d)));
   nbin_ = std::max<std::size_t>(1, std::size_t(std::ceil(2 * r_.window_d - 1e-9)));
   for (auto* v : {&p_n_, &p_vz_, &p_vx_, &p_vx2_, &p_vz2_, &p_area_})
@@ -152,7 +186,11 @@ void Analysis::add(const Frame& f) {
   if (prev_step_ != UINT64_MAX && !compared) ++r_.gaps;
   if (!compared) prev_keys_.clear(), prev_start_.clear(), prev_inwin_.clear();
 
-  finder_.find(f, h_.radius, keys_);
+  if (spatial_ && (f.y.size() != n || f.vy.size() != n))
+    throw ReplayError("a frame of this quasi2d trajectory lacks y or vy (step " +
+                      std::to_string(f.step) + ")");
+  // Quasi-2D: the 3-D contact test, and the pairs whose projections overlap for phi.
+  finder_.find(f, h_.radius, keys_, spatial_ && !opt_.collisions_only);
   const auto& rad = finder_.radius();
 
   FrameRow row{};
@@ -174,9 +212,16 @@ void Analysis::add(const Frame& f) {
     while (j < prev_keys_.size() && prev_keys_[j] < key) ended(j++);
     const std::uint32_t a = finder_.first()[i], b = finder_.second()[i];
     const bool continuing = j < prev_keys_.size() && prev_keys_[j] == key;
-    // The contact point only where it is needed: a new contact, or the lens for phi.
+    // The contact point only where it is needed: a new contact, or the lens for phi (planar;
+    // quasi2d: the 3-D point, whose x and z are tested against the window).
     bool in = false;
-    if (!continuing || !opt_.collisions_only) {
+    if (spatial_) {
+      if (!continuing) {
+        const Point3 p =
+            contact_point(f.x[a], f.y[a], f.z[a], rad[a], f.x[b], f.y[b], f.z[b], rad[b]);
+        in = p.x >= x0 && p.x <= x1 && p.z >= 0.0 && p.z <= D;
+      }
+    } else if (!continuing || !opt_.collisions_only) {
       const Point p = contact_point(f.x[a], f.z[a], rad[a], f.x[b], f.z[b], rad[b]);
       in = p.x >= x0 && p.x <= x1 && p.z >= 0.0 && p.z <= D;
       if (in && !opt_.collisions_only) {
@@ -207,17 +252,29 @@ void Analysis::add(const Frame& f) {
     return;
   }
 
-  // Window: area, velocities, temperature; the outlet cell; profiles.
+  // Window: area, velocities, temperature; the outlet cell; profiles. The area: planar, each
+  // disc clipped exactly minus the lenses above; quasi2d, the union of the projected discs
+  // clipped exactly (their overlaps are not small there: spheres pass in front of each other).
   double area = 0.0, svx = 0, svz = 0;
   std::uint32_t nw = 0;
   const double half_d = 0.5 * g.d, xc = 0.5 * g.width;
+  if (spatial_) {
+    // Arcs only for the discs that reach the window or the profile bins (x0..x1, z from -d/2).
+    const auto& pa = finder_.projected_first();
+    const double top = std::max(D, (double(nlayer_) - 0.5) * g.d);
+    union_.build(f.x.data(), f.z.data(), rad.data(), n, pa.data(),
+                 finder_.projected_second().data(), pa.size(),
+                 {x0, std::max(x1, x0 + double(nbin_) * half_d), -half_d, top});
+    area = union_.area_in_rect(x0, x1, 0.0, D);
+  }
   for (std::size_t k = 0; k < n; ++k) {
     const double x = f.x[k], z = f.z[k], r = rad[k];
-    area += disc_in_rect(x, z, r, x0, x1, 0.0, D);
+    if (!spatial_) area += disc_in_rect(x, z, r, x0, x1, 0.0, D);
     if (x >= x0 && x < x1 && z >= 0.0 && z < D) {
       ++nw, svx += f.vx[k], svz += f.vz[k];
       vx_.push_back(f.vx[k]);
       vz_.push_back(f.vz[k]);
+      if (spatial_) vy_.push_back(f.vy[k]);
     }
     if (std::fabs(x - xc) < half_d && std::fabs(z) < half_d) row.vc_sum += f.vz[k], ++row.vc_n;
     const double lz = std::floor(z / g.d + 0.5), bx = std::floor((x - x0) / half_d);
@@ -229,7 +286,13 @@ void Analysis::add(const Frame& f) {
   }
   // Areas per profile bin on every 10th frame (exact clipping costs; neighbouring frames are
   // strongly correlated anyway).
-  if (index_ % 10 == 0) {
+  if (index_ % 10 == 0 && spatial_) {
+    for (std::size_t l = 0; l < nlayer_; ++l)
+      for (std::size_t b = 0; b < nbin_; ++b) {
+        const double bx0 = x0 + double(b) * half_d, lz0 = (double(l) - 0.5) * g.d;
+        p_area_[l * nbin_ + b] += union_.area_in_rect(bx0, bx0 + half_d, lz0, lz0 + g.d);
+      }
+  } else if (index_ % 10 == 0) {
     for (std::size_t k = 0; k < n; ++k) {
       const double x = f.x[k], z = f.z[k], r = rad[k];
       const long l0 = std::max(0L, long(std::floor((z - r) / g.d + 0.5)));
@@ -245,7 +308,7 @@ void Analysis::add(const Frame& f) {
     }
   }
   row.n_window = nw;
-  row.phi = (area - lens) / (D * D);
+  row.phi = spatial_ ? area / (D * D) : (area - lens) / (D * D);
   row.vz = nw ? svz / nw : 0.0;
   if (nw >= 2) {
     const double mx = svx / nw, mz = svz / nw;
@@ -338,7 +401,7 @@ Results Analysis::finish() {
   auto flowing = [&](double t) { return interval_of(t) >= 0; };
 
   // Per-frame series over the flowing frames.
-  std::vector<double> gam, phi, temp, vzw, vx, vz, flow_times, lag_end, wlag_end;
+  std::vector<double> gam, phi, temp, vzw, vx, vz, vy, flow_times, lag_end, wlag_end;
   // V_c as the mean over particle samples, sum(v) / sum(n), blocked by frames.
   std::vector<double> vc_num, vc_den;
   r.series.columns = {"time_s", "phi", "collisions", "vz_window_m_s", "temperature_m2_s2"};
@@ -366,6 +429,8 @@ Results Analysis::finish() {
     const std::uint64_t end = k + 1 < rows_.size() ? rows_[k + 1].sample_begin : vx_.size();
     vx.insert(vx.end(), vx_.begin() + long(row.sample_begin), vx_.begin() + long(end));
     vz.insert(vz.end(), vz_.begin() + long(row.sample_begin), vz_.begin() + long(end));
+    if (spatial_)
+      vy.insert(vy.end(), vy_.begin() + long(row.sample_begin), vy_.begin() + long(end));
     if (row.compared) gam.push_back(double(row.collisions) / fdt);
     r.series.rows.push_back({row.time, row.phi, double(row.collisions), row.vz, row.temperature});
   }
@@ -402,6 +467,7 @@ Results Analysis::finish() {
   r.pdf_vx = pdf_of(std::move(vx));
   r.pdf_vz = pdf_of(std::move(vz));
   r.pdf_vmean = pdf_of(vzw);
+  if (spatial_) r.pdf_vy = pdf_of(std::move(vy));
 
   // Spectra over the longest stretch of consecutive flowing frames.
   r.spectrum_frames = best_len;

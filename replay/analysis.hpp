@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "contacts.hpp"
+#include "disc_union.hpp"
 #include "fit.hpp"
 #include "spectrum.hpp"
 #include "stats.hpp"
@@ -25,6 +26,9 @@ struct SiloGeometry {
   std::uint64_t stride = 1;                   // steps between consecutive frames
   double mu = 0, restitution = 0;
   std::uint64_t seed = 0, particles = 0;
+  std::string model = "planar";  // the header's: "planar" or "quasi2d"
+  double depth_d = 0, depth = 0; // quasi2d: front to back wall, d units and m; 0 when planar
+  bool quasi2d() const { return model == "quasi2d"; }
   // Throws ReplayError when the header's scene is not a silo scene.
   static SiloGeometry of(const TrajectoryHeader& h);
 };
@@ -69,6 +73,7 @@ struct Results {
   Estimate vc;                          // m/s, downward positive
   std::uint64_t vc_samples = 0;
   VelocityPdf pdf_vx, pdf_vz, pdf_vmean;
+  VelocityPdf pdf_vy; // quasi2d only: v_y (across the cell) of each particle in the window
   Spectrum psd_vz, psd_flow;
   Peak peak_vz, peak_flow;
   std::uint64_t spectrum_frames = 0;
@@ -125,6 +130,9 @@ private:
   std::uint64_t prev_step_ = UINT64_MAX, seen_ = 0, index_ = 0;
   std::vector<FrameRow> rows_;
   std::vector<double> vx_, vz_; // window samples, per frame from sample_begin
+  std::vector<double> vy_;      // quasi2d: the same samples' v_y
+  bool spatial_ = false;        // a quasi2d trajectory
+  DiscUnion union_;             // quasi2d: the frame's projected discs
   std::vector<Collision> coll_;
   std::vector<std::uint64_t> duration_counts_; // contacts ended, by frames in contact
   std::vector<double> exit_times_, onsets_, detections_, removals_;
@@ -135,6 +143,11 @@ private:
   std::size_t nbin_ = 0, nlayer_ = 0;
   std::vector<double> p_n_, p_vz_, p_vx_, p_vx2_, p_vz2_, p_area_;
 };
+
+// The model of a trajectory in words, for `silo_replay info`: "planar", or "quasi2d, depth
+// 1.1 d = 0.0011 m" (depth_d of the scene in silo.diameter for a silo scene, in the largest
+// particle diameter for an explicit one).
+std::string describe_model(const TrajectoryHeader& h);
 
 // A short trajectory check before the analysis: every reason it cannot be analysed, as one
 // message naming what is missing and how to get it (empty when it can).

@@ -206,7 +206,8 @@ std::vector<std::string> write_run(const Results& r, const std::string& trajecto
   scene.add("diameter_m", g.d).add("width_d", g.width / g.d).add("height_d", g.height / g.d);
   scene.add("outlet_d", g.outlet / g.d).add("particles", double(g.particles));
   scene.add("friction", g.mu).add("restitution", g.restitution).add("seed", double(g.seed));
-  scene.add("dt_s", g.dt).add("density_kg_m3", g.density);
+  scene.add("dt_s", g.dt).add("density_kg_m3", g.density).add("model", g.model);
+  if (g.quasi2d()) scene.add("depth_d", g.depth_d);
   j.add("scene", scene);
   Json win;
   win.add("side_d", r.window_d).add("side_m", r.window).add("x0_m", r.x0).add("x1_m", r.x1);
@@ -238,6 +239,7 @@ std::vector<std::string> write_run(const Results& r, const std::string& trajecto
   Json pdfs;
   pdfs.add("vx", pdf_json(r.pdf_vx)).add("vz_minus_window_mean", pdf_json(r.pdf_vz));
   pdfs.add("window_mean_vz", pdf_json(r.pdf_vmean));
+  if (g.quasi2d()) pdfs.add("vy", pdf_json(r.pdf_vy));
   j.add("velocity_pdfs", pdfs);
   Json sp;
   sp.add("frames", double(r.spectrum_frames));
@@ -280,6 +282,7 @@ std::vector<std::string> write_run(const Results& r, const std::string& trajecto
   write_csv(dir / "pdf_vx.csv", pdf_curve(r.pdf_vx));
   write_csv(dir / "pdf_vz.csv", pdf_curve(r.pdf_vz));
   write_csv(dir / "pdf_window_vz.csv", pdf_curve(r.pdf_vmean));
+  if (g.quasi2d()) write_csv(dir / "pdf_vy.csv", pdf_curve(r.pdf_vy));
   write_csv(dir / "psd_vz.csv", psd_curve(r.psd_vz));
   write_csv(dir / "psd_flow.csv", psd_curve(r.psd_flow));
   write_csv(dir / "lags.csv", lag_curve(r.lag_pdf, r.lag_slope, r.lag_fit_from));
@@ -309,8 +312,12 @@ std::vector<std::string> write_run(const Results& r, const std::string& trajecto
        "sd'\nset ylabel 'PDF'\n"
        "plot 'pdf_vx.csv' skip 1 using 1:($2>0?$2:1/0) with linespoints title 'v_x', "
        "'pdf_vz.csv' skip 1 using 1:($2>0?$2:1/0) with linespoints title 'v_z - window mean', "
-       "'pdf_window_vz.csv' skip 1 using 1:($2>0?$2:1/0) with linespoints title 'window mean v_z', "
-       "'pdf_vx.csv' skip 1 using 1:4 with lines lw 2 dt 2 title 'unit Gaussian'");
+       "'pdf_window_vz.csv' skip 1 using 1:($2>0?$2:1/0) with linespoints title 'window mean "
+       "v_z', " +
+           std::string(g.quasi2d() ? "'pdf_vy.csv' skip 1 using 1:($2>0?$2:1/0) with linespoints "
+                                     "title 'v_y (across the cell)', "
+                                   : "") +
+           "'pdf_vx.csv' skip 1 using 1:4 with lines lw 2 dt 2 title 'unit Gaussian'");
   if (!r.psd_vz.psd.empty()) {
     plot("psd_vz", "set logscale xy\nset xlabel 'f [Hz]'\nset ylabel 'PSD [(m/s)^2/Hz]'\n"
                    "plot 'psd_vz.csv' skip 1 using 1:($2>0?$2:1/0) with lines title "
@@ -360,8 +367,11 @@ void print_headline(const Results& r, const std::string& trajectory) {
     std::snprintf(b, sizeof b, "%.5g +- %.2g", v, e);
     return std::string(b);
   };
-  std::printf("%s: D = %g d window, mu = %g, %llu frames %llu steps apart (%llu flowing, %.4g s)\n",
-              trajectory.c_str(), r.window_d, r.g.mu, (unsigned long long)r.frames,
+  char model[80] = "";
+  if (r.g.quasi2d()) std::snprintf(model, sizeof model, " (quasi2d, depth %g d)", r.g.depth_d);
+  std::printf("%s%s: D = %g d window, mu = %g, %llu frames %llu steps apart (%llu flowing, %.4g "
+              "s)\n",
+              trajectory.c_str(), model, r.window_d, r.g.mu, (unsigned long long)r.frames,
               (unsigned long long)r.stride_steps, (unsigned long long)r.frames_flowing,
               r.flowing_seconds);
   std::printf("  %-34s %s\n", "flow rate [1/s]", pm(r.flow_rate.mean, r.flow_rate.stderr_).c_str());
@@ -584,12 +594,20 @@ void write_snapshot(TrajectoryReader& in, std::uint64_t step, const fs::path& di
     Curve c;
     c.columns = {"x_d", "z_d", "r_d", "force_N", "speed_m_s", "omega_rad_s"};
     const bool forces = !fr.fx.empty();
+    // Quasi2d: the 3-D magnitudes of force and velocity; omega stays the y spin (the
+    // rotation in the picture's plane).
+    const bool spatial = fr.y.size() == fr.size() && fr.size() > 0;
     for (std::size_t k = 0; k < fr.size(); ++k) {
       const double r = h.radius[fr.id[k]];
       if (fr.x[k] + r < x0 || fr.x[k] - r > x1 || fr.z[k] + r < z0 || fr.z[k] - r > z1) continue;
-      c.rows.push_back({fr.x[k] / g.d, fr.z[k] / g.d, r / g.d,
-                        forces ? std::hypot(fr.fx[k], fr.fz[k]) : NAN,
-                        std::hypot(fr.vx[k], fr.vz[k]), fr.w[k]});
+      const double force =
+          !forces   ? NAN
+          : spatial ? std::sqrt(fr.fx[k] * fr.fx[k] + fr.fy[k] * fr.fy[k] + fr.fz[k] * fr.fz[k])
+                    : std::hypot(fr.fx[k], fr.fz[k]);
+      const double speed =
+          spatial ? std::sqrt(fr.vx[k] * fr.vx[k] + fr.vy[k] * fr.vy[k] + fr.vz[k] * fr.vz[k])
+                  : std::hypot(fr.vx[k], fr.vz[k]);
+      c.rows.push_back({fr.x[k] / g.d, fr.z[k] / g.d, r / g.d, force, speed, fr.w[k]});
     }
     const std::string base = "snapshot_" + region;
     char tstr[32];

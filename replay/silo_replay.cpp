@@ -96,8 +96,20 @@ template <class Fn> void for_frames(silo::TrajectoryReader& in, const Selection&
   }
 }
 
+// A quasi-2D (version 4) file: its frames carry y, vy, the x and z spins (and fy, the x and z
+// torques).
+bool spatial(const silo::TrajectoryReader& in) {
+  return in.header().model == "quasi2d";
+}
+
 void export_csv(silo::TrajectoryReader& in, const Selection& sel, std::FILE* out) {
-  std::fputs("step,time,id,x,z,vx,vz,omega,fx,fz,torque\n", out);
+  // Quasi2d: the 3-D columns after the planar ones, so that the planar columns keep their
+  // places (omega and torque are the y components in both).
+  const bool q2d = spatial(in);
+  std::fputs(q2d ? "step,time,id,x,z,vx,vz,omega,fx,fz,torque,y,vy,omega_x,omega_z,fy,torque_x,"
+                   "torque_z\n"
+                 : "step,time,id,x,z,vx,vz,omega,fx,fz,torque\n",
+             out);
   std::string line;
   for_frames(in, sel, [&](const silo::Frame& f) {
     const bool forces = !f.fx.empty();
@@ -112,6 +124,13 @@ void export_csv(silo::TrajectoryReader& in, const Selection& sel, std::FILE* out
         for (double v : {f.fx[k], f.fz[k], f.t[k]}) line += ',', put(line, v);
       else
         line += ",,,";
+      if (q2d) {
+        for (double v : {f.y[k], f.vy[k], f.wx[k], f.wz[k]}) line += ',', put(line, v);
+        if (forces)
+          for (double v : {f.fy[k], f.tx[k], f.tz[k]}) line += ',', put(line, v);
+        else
+          line += ",,,";
+      }
       line += '\n';
       std::fwrite(line.data(), 1, line.size(), out);
     }
@@ -119,26 +138,45 @@ void export_csv(silo::TrajectoryReader& in, const Selection& sel, std::FILE* out
 }
 
 void export_lammps(silo::TrajectoryReader& in, const Selection& sel, const fs::path& dir) {
-  // One multi-frame dump; y = 0 (the planar model), radius and velocity columns for OVITO.
+  // One multi-frame dump, radius and velocity columns for OVITO. Planar: y = 0 and the y spin
+  // (and torque) only; quasi2d: the real y components and all three spins (and torques).
   std::FILE* out = create(dir / "traj.lammpstrj");
   const auto& radius = in.header().radius;
+  const bool q2d = spatial(in);
   std::string line;
   for_frames(in, sel, [&](const silo::Frame& f) {
-    double x0 = 0, x1 = 0, z0 = 0, z1 = 0, rmax = 0;
+    double x0 = 0, x1 = 0, y0 = 0, y1 = 0, z0 = 0, z1 = 0, rmax = 0;
     for (std::size_t k = 0; k < f.size(); ++k) {
       x0 = k ? std::min(x0, f.x[k]) : f.x[k], x1 = k ? std::max(x1, f.x[k]) : f.x[k];
       z0 = k ? std::min(z0, f.z[k]) : f.z[k], z1 = k ? std::max(z1, f.z[k]) : f.z[k];
+      if (q2d) y0 = k ? std::min(y0, f.y[k]) : f.y[k], y1 = k ? std::max(y1, f.y[k]) : f.y[k];
       if (f.id[k] < radius.size()) rmax = std::max(rmax, radius[f.id[k]]);
     }
     std::fprintf(out, "ITEM: TIMESTEP\n%llu\nITEM: NUMBER OF ATOMS\n%zu\n",
                  (unsigned long long)f.step, f.size());
     std::fprintf(out, "ITEM: BOX BOUNDS ff ff ff\n%.17g %.17g\n%.17g %.17g\n%.17g %.17g\n",
-                 x0 - rmax, x1 + rmax, -rmax, rmax, z0 - rmax, z1 + rmax);
+                 x0 - rmax, x1 + rmax, y0 - rmax, y1 + rmax, z0 - rmax, z1 + rmax);
     const bool forces = !f.fx.empty();
-    std::fprintf(out, "ITEM: ATOMS id type x y z vx vy vz radius omegay%s\n",
-                 forces ? " fx fy fz tqy" : "");
+    if (q2d)
+      std::fprintf(out, "ITEM: ATOMS id type x y z vx vy vz radius omegax omegay omegaz%s\n",
+                   forces ? " fx fy fz tqx tqy tqz" : "");
+    else
+      std::fprintf(out, "ITEM: ATOMS id type x y z vx vy vz radius omegay%s\n",
+                   forces ? " fx fy fz tqy" : "");
     for (std::size_t k = 0; k < f.size(); ++k) {
       line = std::to_string(f.id[k] + 1) + " 1 "; // LAMMPS ids start at 1
+      if (q2d) {
+        for (double v : {f.x[k], f.y[k], f.z[k], f.vx[k], f.vy[k], f.vz[k]})
+          put(line, v), line += ' ';
+        put(line, f.id[k] < radius.size() ? radius[f.id[k]] : 0.0);
+        for (double v : {f.wx[k], f.w[k], f.wz[k]}) line += ' ', put(line, v);
+        if (forces)
+          for (double v : {f.fx[k], f.fy[k], f.fz[k], f.tx[k], f.t[k], f.tz[k]})
+            line += ' ', put(line, v);
+        line += '\n';
+        std::fwrite(line.data(), 1, line.size(), out);
+        continue;
+      }
       put(line, f.x[k]), line += " 0 ", put(line, f.z[k]), line += ' ';
       put(line, f.vx[k]), line += " 0 ", put(line, f.vz[k]), line += ' ';
       put(line, f.id[k] < radius.size() ? radius[f.id[k]] : 0.0), line += ' ', put(line, f.w[k]);
@@ -154,6 +192,7 @@ void export_lammps(silo::TrajectoryReader& in, const Selection& sel, const fs::p
 
 void export_vtk(silo::TrajectoryReader& in, const Selection& sel, const fs::path& dir) {
   const auto& radius = in.header().radius;
+  const bool q2d = spatial(in);
   std::FILE* pvd = create(dir / "traj.pvd");
   std::fputs("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" "
              "byte_order=\"LittleEndian\">\n<Collection>\n",
@@ -183,23 +222,35 @@ void export_vtk(silo::TrajectoryReader& in, const Selection& sel, const fs::path
       s += "</DataArray>\n";
       std::fwrite(s.data(), 1, s.size(), out);
     };
+    // Planar: y components 0, the y spin and torque as scalars; quasi2d: 3-D points and
+    // vectors (omega and torque too).
     std::fputs("<Points>\n", out);
     array("Float64", nullptr, 3, [&](std::size_t k, int c) {
-      return c == 0 ? f.x[k] : c == 1 ? 0.0 : f.z[k];
+      return c == 0 ? f.x[k] : c == 1 ? (q2d ? f.y[k] : 0.0) : f.z[k];
     });
     std::fputs("</Points>\n<PointData Scalars=\"radius\" Vectors=\"velocity\">\n", out);
     array("UInt32", "id", 1, [&](std::size_t k, int) { return double(f.id[k]); });
     array("Float64", "radius", 1,
           [&](std::size_t k, int) { return f.id[k] < radius.size() ? radius[f.id[k]] : 0.0; });
     array("Float64", "velocity", 3, [&](std::size_t k, int c) {
-      return c == 0 ? f.vx[k] : c == 1 ? 0.0 : f.vz[k];
+      return c == 0 ? f.vx[k] : c == 1 ? (q2d ? f.vy[k] : 0.0) : f.vz[k];
     });
-    array("Float64", "omega_y", 1, [&](std::size_t k, int) { return f.w[k]; });
+    if (q2d)
+      array("Float64", "omega", 3, [&](std::size_t k, int c) {
+        return c == 0 ? f.wx[k] : c == 1 ? f.w[k] : f.wz[k];
+      });
+    else
+      array("Float64", "omega_y", 1, [&](std::size_t k, int) { return f.w[k]; });
     if (!f.fx.empty()) {
       array("Float64", "force", 3, [&](std::size_t k, int c) {
-        return c == 0 ? f.fx[k] : c == 1 ? 0.0 : f.fz[k];
+        return c == 0 ? f.fx[k] : c == 1 ? (q2d ? f.fy[k] : 0.0) : f.fz[k];
       });
-      array("Float64", "torque_y", 1, [&](std::size_t k, int) { return f.t[k]; });
+      if (q2d)
+        array("Float64", "torque", 3, [&](std::size_t k, int c) {
+          return c == 0 ? f.tx[k] : c == 1 ? f.t[k] : f.tz[k];
+        });
+      else
+        array("Float64", "torque_y", 1, [&](std::size_t k, int) { return f.t[k]; });
     }
     std::fputs("</PointData>\n</Piece>\n</PolyData>\n</VTKFile>\n", out);
     std::fclose(out);
@@ -217,7 +268,8 @@ void info(silo::TrajectoryReader& in, const std::string& path) {
   std::printf("%s: silo trajectory, format version %u, %llu bytes%s\n", path.c_str(), h.version,
               (unsigned long long)in.file_bytes(),
               in.truncation().empty() ? "" : (", " + in.truncation()).c_str());
-  std::printf("model %s, %u particles, dt = %g s\n", h.model.c_str(), h.particles, h.dt);
+  std::printf("model %s, %u particles, dt = %g s\n", silo::describe_model(h).c_str(), h.particles,
+              h.dt);
   const auto& q = h.precision;
   if (q.lossless())
     std::printf("precision: lossless (every bit of every double)\n");

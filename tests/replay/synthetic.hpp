@@ -27,15 +27,25 @@ inline TrajectoryHeader silo_header(std::size_t particles, double outlet_d = 6,
   return h;
 }
 
-inline Frame empty_frame(std::size_t n, std::uint64_t step, double dt) {
+// The same header for the quasi-2D model (format version 4): spheres between front and back
+// walls depth_d diameters apart (the replay reads depth_d; it does not check y against it).
+inline TrajectoryHeader quasi2d(TrajectoryHeader h, double depth_d = 1.1) {
+  h.model = "quasi2d";
+  h.version = 4;
+  h.scene_toml = "model = \"quasi2d\"\ndepth_d = " + std::to_string(depth_d) + "\n" + h.scene_toml;
+  return h;
+}
+
+// n particles (ids 0..n-1) at rest at the origin, in the consecutive recording (no forces);
+// spatial: with the quasi-2D model's y components too.
+inline Frame empty_frame(std::size_t n, std::uint64_t step, double dt, bool spatial = false) {
   Frame f;
   f.recording = 0;
   f.step = step;
   f.time = double(step) * dt;
   f.id.resize(n);
   for (std::size_t k = 0; k < n; ++k) f.id[k] = std::uint32_t(k);
-  f.x.assign(n, 0.0), f.z.assign(n, 0.0), f.vx.assign(n, 0.0), f.vz.assign(n, 0.0);
-  f.w.assign(n, 0.0);
+  f.resize(n, spatial, false); // every quantity 0
   return f;
 }
 

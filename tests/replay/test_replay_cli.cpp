@@ -5,11 +5,14 @@
 #include <catch2/catch.hpp>
 
 #include <cstdlib>
+#include <fcntl.h>
 #include <filesystem>
 #include <fstream>
 #include <regex>
 #include <sstream>
+#include <sys/file.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include "support.hpp"
 
@@ -22,19 +25,36 @@ namespace {
 
 const fs::path dir = fs::temp_directory_path() / "silo_replay_cli";
 
-// A 20 d x 40 d silo of 400 particles, lossless, stride 1, with the engine's collision count.
-fs::path run_silo(const std::string& name, double outlet, int frames, int seed = 1) {
+// A 20 d x 40 d silo of 400 particles, lossless, stride 1, with the engine's collision count;
+// the silo scenes' default model (quasi2d) unless model is given. Runs are shared by the test
+// cases (separate processes, at the same time under ctest -j): one at a time under a lock, and
+// reused only when the same scene ran with the present silo_run (newer than its binary).
+fs::path run_silo(const std::string& name, double outlet, int frames, int seed = 1,
+                  const std::string& model = "") {
   fs::create_directories(dir);
-  const fs::path out = dir / name;
-  if (fs::exists(out / "summary.json")) return out;
-  std::ofstream(dir / (name + ".toml"))
-      << "[silo]\nwidth_d = 20.0\nheight_d = 40.0\noutlet_d = " << outlet
-      << "\nparticles = 400\n[protocol]\nwarmup_steps = 2000\nfill_batches = 3\nseed = " << seed
-      << "\n[record]\nconsecutive_frames = " << frames
-      << "\nstride_steps = 1\naverage_frames = 5\naverage_every_steps = 500\n"
-         "count_collisions = true\n[output]\nprecision = \"lossless\"\n";
-  REQUIRE(sh(std::string(SILO_RUN_EXE) + " " + (dir / (name + ".toml")).string() +
-             " --quiet --out " + out.string() + " > /dev/null") == 0);
+  const fs::path out = dir / name, scene = dir / (name + ".toml");
+  const int lock = ::open((dir / (name + ".lock")).c_str(), O_CREAT | O_RDWR, 0644);
+  REQUIRE(lock >= 0);
+  struct Unlock {
+    int fd;
+    ~Unlock() { ::close(fd); } // releases the lock
+  } unlock{lock};
+  REQUIRE(::flock(lock, LOCK_EX) == 0);
+  std::ostringstream text;
+  text << (model.empty() ? "" : "model = \"" + model + "\"\n")
+       << "[silo]\nwidth_d = 20.0\nheight_d = 40.0\noutlet_d = " << outlet
+       << "\nparticles = 400\n[protocol]\nwarmup_steps = 2000\nfill_batches = 3\nseed = " << seed
+       << "\n[record]\nconsecutive_frames = " << frames
+       << "\nstride_steps = 1\naverage_frames = 5\naverage_every_steps = 500\n"
+          "count_collisions = true\n[output]\nprecision = \"lossless\"\n";
+  const fs::path summary = out / "summary.json";
+  if (fs::exists(summary) && slurp(scene) == text.str() &&
+      fs::last_write_time(summary) > fs::last_write_time(SILO_RUN_EXE))
+    return out;
+  fs::remove_all(out);
+  std::ofstream(scene) << text.str();
+  REQUIRE(sh(std::string(SILO_RUN_EXE) + " " + scene.string() + " --quiet --out " + out.string() +
+             " > /dev/null") == 0);
   return out;
 }
 
@@ -48,22 +68,30 @@ double json_number(const std::string& text, const std::string& key) {
 
 TEST_CASE("replay: the collisions found equal the engine's own count on real runs",
           "[replay][real]") {
-  // D = 5 d flows; D = 3 d clogs within the recording (collisions during clogs excluded by the
-  // same rule on both sides).
-  for (auto [name, outlet, frames] : {std::tuple{"D5", 5.0, 3000}, std::tuple{"D3", 3.0, 40000}}) {
-    const fs::path run = run_silo(name, outlet, frames);
+  // The default model (quasi2d: contacts from the 3-D distance, the engine's count too): D = 5 d
+  // flows; D = 3 d clogs within the recording (collisions during clogs excluded by the same rule
+  // on both sides). And the planar model, D = 3 d, clogging too.
+  for (auto [name, outlet, frames, model] :
+       {std::tuple{"D5", 5.0, 3000, ""}, std::tuple{"D3", 3.0, 40000, ""},
+        std::tuple{"D3_planar", 3.0, 40000, "planar"}}) {
+    const fs::path run = run_silo(name, outlet, frames, 1, model);
     const std::string summary = slurp(run / "summary.json");
     const double engine = json_number(summary, "window_new_contacts");
     REQUIRE(sh(std::string(SILO_REPLAY_EXE) + " " + (run / "traj.bin").string() + " --no-plots > " +
                (run / "replay.txt").string()) == 0);
     const std::string rj = slurp(run / "replay.json");
     INFO(name << ": engine " << engine << "\n" << slurp(run / "replay.txt"));
+    CHECK(rj.find(std::string("\"model\": \"") + (*model ? model : "quasi2d") + "\"") !=
+          std::string::npos);
     const double found = json_number(rj, "count");
     CHECK(found == engine);
     CHECK(found > 0);
     if (outlet == 3.0) {
-      CHECK(json_number(summary, "all") > engine); // the clogs held collisions that do not count
       CHECK(json_number(rj.substr(rj.find("\"clogs\"")), "count") >= 1);
+      CHECK(json_number(rj, "flowing") < json_number(rj, "consecutive")); // clogged frames left out
+      // In the planar run the clogs held collisions that do not count (in the quasi2d one the
+      // arches stood still: the engine saw no new contact in the window while clogged).
+      if (*model) CHECK(json_number(summary, "all") > engine);
     }
   }
 }
