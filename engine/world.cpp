@@ -215,8 +215,12 @@ StepFailure World::compute_forces(bool update_shear) {
 #pragma omp parallel for schedule(static) if (wchunks > 1)
     for (std::size_t c = 0; c < wchunks; ++c) {
       const std::size_t b = c * chunk, e = std::min(near.size(), b + chunk);
-      chunk_stats_[c] = wall_forces(config_.wall_law, walls_[w], state, near.subspan(b, e - b),
-                                    wall_shear(w), forces, config_.dt, update_shear, ox);
+      const auto part = near.subspan(b, e - b);
+      chunk_stats_[c] = config_.simd
+                            ? wall_forces_simd(config_.wall_law, walls_[w], state, part,
+                                               wall_shear(w), forces, config_.dt, update_shear, ox)
+                            : wall_forces(config_.wall_law, walls_[w], state, part, wall_shear(w),
+                                          forces, config_.dt, update_shear, ox);
     }
     for (std::size_t c = 0; c < wchunks; ++c) merge(stats, chunk_stats_[c]);
   }

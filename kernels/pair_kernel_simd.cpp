@@ -39,6 +39,49 @@ ContactStats pair_results_simd(const ContactLaw& law, const ParticleState& p, Pa
   return stats;
 }
 
+ContactStats wall_forces_simd(const ContactLaw& law, const Wall& wall, const ParticleState& p,
+                              std::span<const std::uint32_t> near, const ShearView& s,
+                              const ParticleForces& f, double dt, bool update_shear,
+                              std::span<double> out_fx, std::span<double> out_fz) {
+  if (!p.spatial() || wall.kind != Wall::Kind::face)
+    return wall_forces(law, wall, p, near, s, f, dt, update_shear, out_fx, out_fz);
+  static auto kernel = xsimd::dispatch<Archs>(FaceKernel{});
+  const std::size_t full = near.size() - near.size() % simd_width();
+  const FaceBatchArgs args{p.x.data(),
+                           p.y.data(),
+                           p.z.data(),
+                           p.vx.data(),
+                           p.vy.data(),
+                           p.vz.data(),
+                           p.wx.data(),
+                           p.w.data(),
+                           p.wz.data(),
+                           p.radius.data(),
+                           p.mass.data(),
+                           near.data(),
+                           full,
+                           s.x.data(),
+                           s.y.data(),
+                           s.z.data(),
+                           f.fx.data(),
+                           f.fy.data(),
+                           f.fz.data(),
+                           f.tx.data(),
+                           f.t.data(),
+                           f.tz.data(),
+                           out_fx.empty() ? nullptr : out_fx.data(),
+                           out_fz.empty() ? nullptr : out_fz.data(),
+                           wall.face_y,
+                           wall.face_ny,
+                           dt,
+                           update_shear};
+  ContactStats stats = full ? kernel(law, args) : ContactStats{};
+  if (full < near.size())
+    merge(stats,
+          wall_forces(law, wall, p, near.subspan(full), s, f, dt, update_shear, out_fx, out_fz));
+  return stats;
+}
+
 std::string simd_arch() {
   const auto a = xsimd::available_architectures();
   return a.avx512f ? "avx512f" : a.avx2 ? "avx2" : "sse2";

@@ -33,6 +33,25 @@ struct PairBatchArgs {
   PairSlot3* slots3 = nullptr;
 };
 
+// A front or back wall of the quasi-2D model against the particles near it (Wall::Kind::face;
+// every particle is near), in batches: wall_forces() lane by lane, bit for bit.
+struct FaceBatchArgs {
+  const double *x, *y, *z, *vx, *vy, *vz, *wx, *w, *wz, *radius, *mass;
+  const std::uint32_t* near; // the particles near .. near + count (count: batch multiple)
+  std::size_t count;
+  double *sx, *sy, *sz;               // the wall's shear, by particle
+  double *fx, *fy, *fz, *tx, *t, *tz; // forces and torques, added to
+  double *out_fx, *out_fz;            // null, or this wall's force per particle
+  double face_y, face_ny;
+  double dt;
+  bool update_shear;
+};
+
+struct FaceKernel {
+  template <class Arch>
+  ContactStats operator()(Arch, const ContactLaw& law, const FaceBatchArgs& a) const;
+};
+
 struct PairKernel {
   template <class Arch>
   ContactStats operator()(Arch, const ContactLaw& law, const PairBatchArgs& a) const;
@@ -45,6 +64,21 @@ extern template ContactStats PairKernel::operator()<xsimd::avx2>(xsimd::avx2, co
                                                                  const PairBatchArgs&) const;
 extern template ContactStats PairKernel::operator()<xsimd::sse2>(xsimd::sse2, const ContactLaw&,
                                                                  const PairBatchArgs&) const;
+
+extern template ContactStats FaceKernel::operator()<xsimd::avx512f>(xsimd::avx512f,
+                                                                    const ContactLaw&,
+                                                                    const FaceBatchArgs&) const;
+extern template ContactStats FaceKernel::operator()<xsimd::avx2>(xsimd::avx2, const ContactLaw&,
+                                                                 const FaceBatchArgs&) const;
+extern template ContactStats FaceKernel::operator()<xsimd::sse2>(xsimd::sse2, const ContactLaw&,
+                                                                 const FaceBatchArgs&) const;
+
+// wall_forces() on the best instruction set for the quasi-2D model's front and back walls (the
+// last particles that do not fill a batch, and every other wall, by the scalar code).
+ContactStats wall_forces_simd(const ContactLaw& law, const Wall& wall, const ParticleState& p,
+                              std::span<const std::uint32_t> near, const ShearView& s,
+                              const ParticleForces& f, double dt, bool update_shear,
+                              std::span<double> out_fx = {}, std::span<double> out_fz = {});
 
 // The batch width of each instruction set, in doubles.
 std::size_t simd_width();

@@ -3,6 +3,7 @@
 // kernel for both models: S (spatial) adds the quasi-2D model's y components.
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <type_traits>
 
 #include "contact_kernels.hpp"
@@ -130,6 +131,82 @@ ContactStats pair_batches(const ContactLaw& law, const PairBatchArgs& a) {
   return stats;
 }
 } // namespace
+
+template <class Arch>
+ContactStats FaceKernel::operator()(Arch, const ContactLaw& law, const FaceBatchArgs& a) const {
+  using B = Batch<Arch>;
+  using V = VecB3<Arch>;
+  constexpr std::size_t W = B::size;
+  ContactStats stats;
+  alignas(64) double y[W], vx[W], vy[W], vz[W], wx[W], wy[W], wz[W], r[W], m[W];
+  alignas(64) double sx[W], sy[W], sz[W];
+  alignas(64) double osx[W], osy[W], osz[W], ofx[W], ofy[W], ofz[W], otx[W], oty[W], otz[W];
+  alignas(64) double oratio[W], odist[W];
+  alignas(64) bool in[W];
+  const B face_y(a.face_y), face_ny(a.face_ny);
+  for (std::size_t k0 = 0; k0 < a.count; k0 += W) {
+    for (std::size_t l = 0; l < W; ++l) {
+      const std::uint32_t i = a.near[k0 + l];
+      y[l] = a.y[i], r[l] = a.radius[i];
+    }
+    const B br = B::load_aligned(r);
+    // wall_contact() of a face: the signed distance along its normal; touching iff below R.
+    const B dist = (B::load_aligned(y) - face_y) * face_ny;
+    const auto touching = dist < br;
+    touching.store_aligned(in);
+    dist.store_aligned(odist);
+    if (!xsimd::any(touching)) {
+      for (std::size_t l = 0; l < W; ++l) {
+        const std::uint32_t i = a.near[k0 + l];
+        a.sx[i] = 0.0, a.sy[i] = 0.0, a.sz[i] = 0.0;
+        if (a.out_fx) a.out_fx[i] = 0.0;
+        if (a.out_fz) a.out_fz[i] = 0.0;
+      }
+      continue;
+    }
+    for (std::size_t l = 0; l < W; ++l) {
+      const std::uint32_t i = a.near[k0 + l];
+      vx[l] = a.vx[i], vy[l] = a.vy[i], vz[l] = a.vz[i];
+      wx[l] = a.wx[i], wy[l] = a.w[i], wz[l] = a.wz[i], m[l] = a.mass[i];
+      sx[l] = a.sx[i], sy[l] = a.sy[i], sz[l] = a.sz[i];
+    }
+    const V d{B(0.0), dist * face_ny, B(0.0)};
+    const B rinv = B(1.0) / dist;
+    const B delta = br - dist;
+    const B ci = br - 0.5 * delta;
+    const V v{B::load_aligned(vx), B::load_aligned(vy), B::load_aligned(vz)};
+    const V spin{B::load_aligned(wx), B::load_aligned(wy), B::load_aligned(wz)};
+    V shear{B::load_aligned(sx), B::load_aligned(sy), B::load_aligned(sz)};
+    const auto c = hertz_mindlin<V, V, B>(law, br, B::load_aligned(m), d, rinv, delta, v, ci * spin,
+                                          shear, a.update_shear, a.dt);
+    c.force.x.store_aligned(ofx), c.force.y.store_aligned(ofy), c.force.z.store_aligned(ofz);
+    const V torque = neg(ci) * c.n_cross_ft;
+    torque.x.store_aligned(otx), torque.y.store_aligned(oty), torque.z.store_aligned(otz);
+    shear.x.store_aligned(osx), shear.y.store_aligned(osy), shear.z.store_aligned(osz);
+    (delta / br).store_aligned(oratio);
+    for (std::size_t l = 0; l < W; ++l) {
+      const std::uint32_t i = a.near[k0 + l];
+      if (!in[l]) {
+        a.sx[i] = 0.0, a.sy[i] = 0.0, a.sz[i] = 0.0;
+        if (a.out_fx) a.out_fx[i] = 0.0;
+        if (a.out_fz) a.out_fz[i] = 0.0;
+        continue;
+      }
+      ++stats.contacts;
+      if (!(odist[l] > 0.0)) { // the centre reached or crossed the wall: a failure, no force
+        stats.max_overlap_ratio = std::numeric_limits<double>::infinity();
+        continue;
+      }
+      a.sx[i] = osx[l], a.sy[i] = osy[l], a.sz[i] = osz[l];
+      a.fx[i] += ofx[l], a.fz[i] += ofz[l], a.fy[i] += ofy[l];
+      a.tx[i] += otx[l], a.t[i] += oty[l], a.tz[i] += otz[l];
+      if (a.out_fx) a.out_fx[i] = ofx[l];
+      if (a.out_fz) a.out_fz[i] = ofz[l];
+      if (!(oratio[l] <= stats.max_overlap_ratio)) stats.max_overlap_ratio = oratio[l];
+    }
+  }
+  return stats;
+}
 
 template <class Arch>
 ContactStats PairKernel::operator()(Arch, const ContactLaw& law, const PairBatchArgs& a) const {

@@ -4,7 +4,10 @@ mu = 0.5): six outlets from 5 d to 15 d, three independent seeds (each with its 
 settling), flow rate from summary.json and the exit velocity V_c (mean v_z of the particles
 whose centres lie within |x - W/2| < d/2, |z| < d/2, over the consecutive recording).
 
-    python3 docs/studies/beverloo.py [--quick] [--jobs 2] [--out runs/beverloo]
+    python3 docs/studies/beverloo.py [--model quasi2d|planar] [--quick] [--jobs 2] [--out DIR]
+
+--model (default quasi2d, the silo scenes' default: spheres between front and back walls 1.1 d
+apart) picks the model; the results go to beverloo-quasi2d.json or beverloo.json (planar).
 
 Fits (weighted by the seed-to-seed standard error of each outlet):
     Q = C (D - k d)^n    (free n, and n = 3/2)           [particles/s, D in d]
@@ -30,8 +33,9 @@ D = 1e-3
 W = 50
 
 
-def scene(out, warmup, frames, stride):
-    return f"""[silo]
+def scene(out, warmup, frames, stride, model):
+    return f"""model = "{model}"
+[silo]
 width_d = 50.0
 height_d = 100.0
 particles = 5000
@@ -78,7 +82,7 @@ def one(args, seed, outlet, packing):
     out = os.path.join(args.out, f"D{outlet}_s{seed}")
     os.makedirs(out, exist_ok=True)
     with open(os.path.join(out, "scene.toml"), "w") as f:
-        f.write(scene(out, args.warmup, args.frames, args.stride))
+        f.write(scene(out, args.warmup, args.frames, args.stride, args.model))
     sh([RUN, os.path.join(out, "scene.toml"), "--quiet", "--from-packing", packing,
         "--outlet", str(outlet), "--seed", str(seed)])
     with open(os.path.join(out, "summary.json")) as f:
@@ -95,7 +99,7 @@ def packing(args, seed):
     pack = os.path.join(out, "packing.bin")
     if not os.path.exists(pack):
         with open(os.path.join(out, "scene.toml"), "w") as f:
-            f.write(scene(out, 0, 0, 1))
+            f.write(scene(out, 0, 0, 1, args.model))
         sh([RUN, os.path.join(out, "scene.toml"), "--quiet", "--seed", str(seed),
             "--save-packing", pack])
     return pack
@@ -113,8 +117,12 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="shorter runs, for a smoke test")
     ap.add_argument("--jobs", type=int, default=2)
-    ap.add_argument("--out", default=os.path.join(ROOT, "runs", "beverloo"))
+    ap.add_argument("--out", default="")
+    ap.add_argument("--model", default="quasi2d", choices=["planar", "quasi2d"])
     args = ap.parse_args()
+    if not args.out:
+        args.out = os.path.join(ROOT, "runs", "beverloo" if args.model == "planar"
+                                else "beverloo_quasi2d")
     args.warmup, args.frames, args.stride = (10000, 2000, 10) if args.quick else (30000, 8000, 10)
     with cf.ThreadPoolExecutor(args.jobs) as ex:
         packs = dict(zip(SEEDS, ex.map(lambda s: packing(args, s), SEEDS)))
@@ -142,7 +150,9 @@ def main():
     gk, gk_err, chi2k, dofk = fit(lambda dm, p: math.sqrt(p[0] * g * max(dm - p[1] * D, 1e-9)),
                                   vx, vc, vce, [1.0, 1.0])
     result = dict(
-        command="python3 docs/studies/beverloo.py" + (" --quick" if args.quick else ""),
+        command=f"python3 docs/studies/beverloo.py --model {args.model}" +
+                (" --quick" if args.quick else ""),
+        model=args.model,
         scene="W = 50 d, H = 100 d, N = 5000, d = 1 mm, mu = 0.5, e = 0.3, dt = 1e-5 s; warm-up "
               f"{args.warmup} steps, {args.frames} consecutive frames at stride {args.stride}",
         seeds=SEEDS, runs=runs, table=table,
@@ -153,7 +163,8 @@ def main():
         exit_velocity=dict(gamma=gam[0], gamma_err=gam_err[0], chi2=chi2g, dof=dofg),
         exit_velocity_corrected=dict(gamma=gk[0], gamma_err=gk_err[0], k=gk[1], k_err=gk_err[1],
                                      chi2=chi2k, dof=dofk))
-    path = os.path.join(HERE, "beverloo-quick.json" if args.quick else "beverloo.json")
+    name = "beverloo" + ("-quasi2d" if args.model == "quasi2d" else "")
+    path = os.path.join(HERE, name + ("-quick.json" if args.quick else ".json"))
     with open(path, "w") as f:
         json.dump(result, f, indent=1)
     print(f"{'D/d':>4} {'Q [1/s]':>10} {'+-':>7} {'V_c [m/s]':>10} {'+-':>7} {'clogs':>5}")

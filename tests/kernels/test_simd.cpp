@@ -13,6 +13,7 @@
 #include "contact_kernels.hpp"
 #include "material.hpp"
 #include "pair_kernel_simd.hpp"
+#include "wall_geometry.hpp"
 
 using namespace silo;
 
@@ -170,4 +171,159 @@ TEST_CASE("the random contacts both stick and slide", "[kernels][simd]") {
   }
   CHECK(slide > 100);
   CHECK(stick > 100);
+}
+
+namespace {
+
+// The quasi-2D model: random pairs around touching with lines of centres in every direction,
+// 3-D velocities, spins and shear; and particles near a front wall, touching and not, a few
+// with the centre behind it.
+struct Case3 {
+  std::vector<double> x, y, z, vx, vy, vz, wx, w, wz, r, m, fx, fy, fz, tx, t, tz;
+  std::vector<double> sx, sy, sz;    // pair shear
+  std::vector<double> wsx, wsy, wsz; // face shear, by particle
+  std::vector<std::uint32_t> i, j, near;
+  ParticleState state() { return {x, z, vx, vz, w, r, m, y, vy, wx, wz}; }
+  ParticleForces forces() { return {fx, fz, t, fy, tx, tz}; }
+};
+
+Case3 make_case3(std::size_t pairs, std::uint64_t seed) {
+  std::mt19937_64 g(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  Case3 c;
+  const std::size_t n = 2 * pairs;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double r = 0.5e-3 * (0.9 + 0.2 * u(g));
+    c.r.push_back(r), c.m.push_back(sphere_mass(r, 2500.0));
+    for (auto* v : {&c.vx, &c.vy, &c.vz}) v->push_back(2 * u(g) - 1);
+    for (auto* v : {&c.wx, &c.w, &c.wz}) v->push_back(1000 * (u(g) - 0.5));
+    for (auto* v : {&c.fx, &c.fy, &c.fz, &c.tx, &c.t, &c.tz}) v->push_back(0.0);
+    const double s = u(g) < 0.2 ? 0.0 : 2e-5 * u(g);
+    c.wsx.push_back(s * (u(g) - 0.5)), c.wsy.push_back(s * (u(g) - 0.5)),
+        c.wsz.push_back(s * (u(g) - 0.5));
+    c.near.push_back(std::uint32_t(k));
+  }
+  for (std::size_t p = 0; p < pairs; ++p) {
+    const std::size_t a = 2 * p, b = a + 1;
+    const double th = 3.141592653589793 * u(g), ph = 6.283185307179586 * u(g);
+    const double dist = (c.r[a] + c.r[b]) * (0.9 + 0.15 * u(g));
+    // Particle a near the face y = -0.55e-3 (normal +y): within its radius or just beyond.
+    const double ya = -0.55e-3 + c.r[a] * (u(g) < 0.05 ? -0.01 : 0.8 + 0.3 * u(g));
+    c.x.push_back(0.01 * double(p)), c.y.push_back(ya), c.z.push_back(0.0);
+    c.x.push_back(c.x[a] + dist * std::sin(th) * std::cos(ph));
+    c.y.push_back(ya + dist * std::cos(th));
+    c.z.push_back(dist * std::sin(th) * std::sin(ph));
+    c.i.push_back(std::uint32_t(a)), c.j.push_back(std::uint32_t(b));
+    const double s = u(g) < 0.2 ? 0.0 : 2e-5 * u(g) * u(g);
+    c.sx.push_back(s * (u(g) - 0.5)), c.sy.push_back(s * (u(g) - 0.5)),
+        c.sz.push_back(s * (u(g) - 0.5));
+  }
+  return c;
+}
+
+bool same3(Case3& a, Case3& b) {
+  bool ok = true;
+  for (auto m : {&Case3::fx, &Case3::fy, &Case3::fz, &Case3::tx, &Case3::t, &Case3::tz, &Case3::sx,
+                 &Case3::sy, &Case3::sz, &Case3::wsx, &Case3::wsy, &Case3::wsz})
+    ok = ok && same(a.*m, b.*m);
+  return ok;
+}
+
+} // namespace
+
+TEST_CASE("quasi-2D: SIMD pair and face-wall kernels equal the scalar ones bit for bit",
+          "[kernels][simd][quasi2d]") {
+  const auto avail = xsimd::available_architectures();
+  int checked = 0;
+  for (std::size_t pairs : {203u, 64u})
+    for (int variant = 0; variant < 16; ++variant) {
+      Material mat;
+      if (variant & 8) mat.restitution = 1.0;
+      ContactLaw law = mix(mat, mat);
+      law.limit_force = variant & 1;
+      law.tangential_damping = !(variant & 2);
+      const bool update = !(variant & 4);
+      const double dt = 1e-5;
+      const Wall face = front_wall(1.1e-3);
+      const Case3 base = make_case3(pairs, 300 + std::uint64_t(variant));
+      Case3 ref = base;
+      const ContactStats rp = pair_forces(law, ref.state(), {ref.i, ref.j, ref.sx, ref.sz, ref.sy},
+                                          ref.forces(), dt, update);
+      const ContactStats rw = wall_forces(law, face, ref.state(), ref.near,
+                                          {ref.wsx, ref.wsz, ref.wsy}, ref.forces(), dt, update);
+      REQUIRE(rp.contacts > pairs / 3);
+      REQUIRE(rw.contacts > pairs / 2);
+      REQUIRE(rw.max_overlap_ratio == INFINITY); // a centre behind the face is reported
+      auto check = [&](const char* name, auto pair_pass, auto face_pass) {
+        Case3 c = base;
+        std::vector<std::uint32_t> start, slot_of;
+        pair_incidence(c.i, c.j, c.x.size(), start, slot_of);
+        std::vector<PairSlot3> slots(2 * c.i.size(), PairSlot3{1, 1, 1, 1, 1, 1, 7});
+        const PairResults res{{}, slot_of, slots};
+        const ContactStats sp = pair_pass(c, res);
+        accumulate_pairs(start, std::span<const PairSlot3>(slots), c.forces(), 0, c.x.size());
+        const ContactStats sw = face_pass(c, face);
+        INFO(name << ", variant " << variant << ", " << pairs << " pairs");
+        CHECK(same3(c, ref));
+        CHECK(sp.contacts == rp.contacts);
+        CHECK(std::memcmp(&sp.max_overlap_ratio, &rp.max_overlap_ratio, 8) == 0);
+        CHECK(sw.contacts == rw.contacts);
+        CHECK(std::memcmp(&sw.max_overlap_ratio, &rw.max_overlap_ratio, 8) == 0);
+        ++checked;
+      };
+      auto arch = [&](auto a) {
+        using Arch = decltype(a);
+        const std::size_t width = Arch::alignment() / sizeof(double);
+        return [&, width](const char* name) {
+          check(
+              name,
+              [&](Case3& c, const PairResults& res) {
+                const std::size_t n = c.i.size(), full = n - n % width;
+                PairBatchArgs args{};
+                args.x = c.x.data(), args.z = c.z.data(), args.vx = c.vx.data();
+                args.vz = c.vz.data(), args.w = c.w.data(), args.radius = c.r.data();
+                args.mass = c.m.data(), args.i = c.i.data(), args.j = c.j.data();
+                args.sx = c.sx.data(), args.sz = c.sz.data(), args.slot_of = res.slot_of.data();
+                args.begin = 0, args.pairs = full, args.dt = dt, args.update_shear = update;
+                args.y = c.y.data(), args.vy = c.vy.data(), args.wx = c.wx.data();
+                args.wz = c.wz.data(), args.sy = c.sy.data(), args.slots3 = res.slots3.data();
+                ContactStats st = PairKernel{}(Arch{}, law, args);
+                merge(st, pair_results(law, c.state(), {c.i, c.j, c.sx, c.sz, c.sy}, res, full, n,
+                                       dt, update));
+                return st;
+              },
+              [&](Case3& c, const Wall& wall) {
+                const std::size_t n = c.near.size(), full = n - n % width;
+                const FaceBatchArgs args{c.x.data(),  c.y.data(),   c.z.data(),   c.vx.data(),
+                                         c.vy.data(), c.vz.data(),  c.wx.data(),  c.w.data(),
+                                         c.wz.data(), c.r.data(),   c.m.data(),   c.near.data(),
+                                         full,        c.wsx.data(), c.wsy.data(), c.wsz.data(),
+                                         c.fx.data(), c.fy.data(),  c.fz.data(),  c.tx.data(),
+                                         c.t.data(),  c.tz.data(),  nullptr,      nullptr,
+                                         wall.face_y, wall.face_ny, dt,           update};
+                ContactStats st = FaceKernel{}(Arch{}, law, args);
+                merge(st, wall_forces(law, wall, c.state(), std::span(c.near).subspan(full),
+                                      {c.wsx, c.wsz, c.wsy}, c.forces(), dt, update));
+                return st;
+              });
+        };
+      };
+      arch(xsimd::sse2{})("sse2");
+      if (avail.avx2) arch(xsimd::avx2{})("avx2");
+      if (avail.avx512f) arch(xsimd::avx512f{})("avx512f");
+      check(
+          "dispatched",
+          [&](Case3& c, const PairResults& res) {
+            ContactStats st = pair_results_simd(law, c.state(), {c.i, c.j, c.sx, c.sz, c.sy}, res,
+                                                0, 37, dt, update);
+            merge(st, pair_results_simd(law, c.state(), {c.i, c.j, c.sx, c.sz, c.sy}, res, 37,
+                                        c.i.size(), dt, update));
+            return st;
+          },
+          [&](Case3& c, const Wall& wall) {
+            return wall_forces_simd(law, wall, c.state(), c.near, {c.wsx, c.wsz, c.wsy}, c.forces(),
+                                    dt, update);
+          });
+    }
+  CHECK(checked >= 96);
 }
