@@ -16,6 +16,7 @@ for n in 5000 10000; do
   width=$([ $n = 5000 ] && echo 50.0 || echo 100.0)
   for simd in true false; do
     cat > "$out/N$n-$simd.toml" <<TOML
+model = "planar"  # the committed table is the planar model's
 [silo]
 width_d = $width
 height_d = 100.0

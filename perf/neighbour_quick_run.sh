@@ -15,7 +15,7 @@ echo "skin_m sort_every round fill settle warmup record_consecutive record_avera
 for r in $(seq 1 "$rounds"); do
   for s in "${settings[@]}"; do
     set -- $s
-    printf '[silo]\noutlet_d = 6.0\n[neighbour]\nskin = %s\nsort_every = %s\n' "$1" "$2" > "$out/scene.toml"
+    printf 'model = "planar"\n[silo]\noutlet_d = 6.0\n[neighbour]\nskin = %s\nsort_every = %s\n' "$1" "$2" > "$out/scene.toml"
     "$build/engine/silo_run" "$out/scene.toml" --quiet --out "$out/run" > /dev/null
     python3 - "$out/run/summary.json" "$1" "$2" "$r" <<'PY'
 import json, sys

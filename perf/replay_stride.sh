@@ -11,6 +11,7 @@ mkdir -p "$out"
 for D in 6 10; do
   if [ ! -f "$out/D$D/summary.json" ]; then
     cat > "$out/D$D.toml" <<TOML
+model = "planar"  # the committed results are the planar model's
 [silo]
 outlet_d = $D
 [protocol]

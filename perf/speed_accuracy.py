@@ -85,7 +85,8 @@ class Study:
         consecutive = self.consecutive if consecutive is None else consecutive
         averages = self.averages if averages is None else averages
         stride = stride or max(1, round(1e-5 / dt))
-        text = f"""[silo]
+        text = f"""model = "planar"
+[silo]
 outlet_d = 6.0
 [time]
 dt = {dt!r}

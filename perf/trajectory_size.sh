@@ -10,6 +10,7 @@ build=${1:-build}
 out=runs/trajectory_size
 mkdir -p "$out"
 cat > "$out/scene.toml" <<TOML
+model = "planar"  # the committed results are the planar model's
 [silo]
 width_d = 50.0
 height_d = 100.0

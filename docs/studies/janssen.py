@@ -33,7 +33,8 @@ def main():
     os.makedirs(a.out, exist_ok=True)
     scene = os.path.join(a.out, "scene.toml")
     with open(scene, "w") as f:
-        f.write(f"""[silo]
+        f.write(f"""model = "planar"
+[silo]
 width_d = 50.0
 height_d = {h_d}.0
 outlet_d = 10.0

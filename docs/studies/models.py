@@ -86,13 +86,36 @@ def run(a, model, outlet, pack):
             "particle_steps_per_s": steps * 5000 / wall}
 
 
+def cost(a, packs, rounds=3, outlet=8, steps=30000):
+    scene = os.path.join(a.out, "cost.toml")
+    with open(scene, "w") as f:
+        f.write(f"[silo]\n[protocol]\nwarmup_steps = {steps}\n[record]\nconsecutive_frames = 0\n"
+                "average_frames = 0\n")
+    times = {m: [] for m in MODELS}
+    for _ in range(rounds):
+        for m in MODELS:
+            out = os.path.join(a.out, f"cost_{m}")
+            subprocess.run(["rm", "-rf", out], check=True)
+            sh([RUN, scene, "--model", m, "--from-packing", packs[m], "--outlet", str(outlet),
+                "--quiet", "--threads", str(a.threads), "--out", out])
+            with open(os.path.join(out, "summary.json")) as f:
+                ph = {p["name"]: p for p in json.load(f)["phases"]}["warmup"]
+            times[m].append(ph["wall_seconds"] / (ph["steps"] * 1e-5))
+    res = {"outlet_d": outlet, "steps": steps, "rounds": rounds, "threads": a.threads}
+    for m in MODELS:
+        t = sorted(times[m])
+        res[m] = {"wall_per_sim_s": t[len(t) // 2], "all": times[m],
+                  "particle_steps_per_s": 5000 / 1e-5 / t[len(t) // 2]}
+    return res
+
+
 def table(res):
-    L = ["| D / d | model | flow rate (1/s) | phi | Gamma* (1/(s d^2)) | clogs | wall s per simulated s | particle-steps/s |",
-         "|---|---|---|---|---|---|---|---|"]
+    L = ["| D / d | model | flow rate (1/s) | phi | Gamma* (1/(s d^2)) | clogs |",
+         "|---|---|---|---|---|---|"]
     for r in sorted(res["runs"], key=lambda r: (r["outlet_d"], r["model"])):
         L.append(f"| {r['outlet_d']} | {r['model']} | {r['flow']:.0f} ± {r['flow_err']:.0f} | "
                  f"{r['phi']:.4f} ± {r['phi_err']:.4f} | {r['gamma_star']:.1f} ± {r['gamma_star_err']:.1f} | "
-                 f"{r['clogs']} | {r['wall_per_sim_s']:.1f} | {r['particle_steps_per_s']:.3g} |")
+                 f"{r['clogs']} |")
     L.append("")
     L.append("| D / d | planar / quasi2d flow rate | difference in units of its error |")
     L.append("|---|---|---|")
@@ -102,6 +125,18 @@ def table(res):
             p, q = by[("planar", D)], by[("quasi2d", D)]
             err = (p["flow_err"] ** 2 + q["flow_err"] ** 2) ** 0.5
             L.append(f"| {D} | {p['flow'] / q['flow']:.3f} | {(p['flow'] - q['flow']) / err:.1f} |")
+    c = res.get("cost")
+    if c:
+        L.append("")
+        L.append(f"Cost of discharge (D = {c['outlet_d']} d, {c['steps']} steps without recording, "
+                 f"{c['threads']} threads, median of {c['rounds']} interleaved rounds):")
+        L.append("")
+        L.append("| model | wall s per simulated s | particle-steps/s | all rounds (wall s per simulated s) |")
+        L.append("|---|---|---|---|")
+        for m in MODELS:
+            L.append(f"| {m} | {c[m]['wall_per_sim_s']:.1f} | {c[m]['particle_steps_per_s']:.3g} | "
+                     + ", ".join(f"{t:.1f}" for t in c[m]["all"]) + " |")
+        L.append(f"| quasi2d / planar | {c['quasi2d']['wall_per_sim_s'] / c['planar']['wall_per_sim_s']:.2f} | | |")
     L.append("")
     for m, info in res.get("packings", {}).items():
         if info:
@@ -117,14 +152,24 @@ def main():
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--replot", action="store_true")
     ap.add_argument("--sim-only", action="store_true", help="run the simulations, no replay")
+    ap.add_argument("--cost", action="store_true", help="only the interleaved cost rounds")
     a = ap.parse_args()
     js = os.path.join(HERE, "models.json")
-    if a.replot:
+    if a.replot or a.cost:
         with open(js) as f:
             res = json.load(f)
+        if a.cost:
+            packs = {m: os.path.join(a.out, f"packing_{m}.bin") for m in MODELS}
+            res["cost"] = cost(a, packs)
+            with open(js, "w") as f:
+                json.dump(res, f, indent=1)
     else:
         os.makedirs(a.out, exist_ok=True)
-        res = {"runs": [], "packings": {}}
+        old = {}
+        if os.path.exists(js):
+            with open(js) as f:
+                old = json.load(f)
+        res = {"runs": [], "packings": {}, "cost": old.get("cost")}
         packs = {}
         for m in MODELS:
             packs[m], res["packings"][m] = packing(a, m)
