@@ -59,11 +59,18 @@ double fastest_speed(const Scene& s, double top) {
     const auto& q = s.silo;
     const double vx = std::fabs(q.insert_velocity.x) + q.insert_noise;
     const double vz = std::fabs(q.insert_velocity.z) + q.insert_noise;
+    const double vy = s.quasi2d() ? q.insert_noise : 0.0; // the quasi-2D model's vy noise
     const double h = std::max(top, q.height_d * q.diameter);
-    return std::sqrt(vx * vx + vz * vz + 2.0 * g * h);
+    return std::sqrt(vx * vx + vy * vy + vz * vz + 2.0 * g * h);
   }
+  // The speed a particle would have with all its kinetic energy, spin included (a spinning
+  // sphere can roll off at up to its surface speed), in translation: |v|^2 + (2/5) R^2 |w|^2.
   double v0 = 0.0;
-  for (const auto& ps : s.particles) v0 = std::max(v0, std::sqrt(dot(ps.velocity, ps.velocity)));
+  for (const auto& ps : s.particles) {
+    const Vec3 v = ps.velocity3(), w = ps.omega3();
+    const double r = 0.5 * ps.diameter;
+    v0 = std::max(v0, std::sqrt(dot(v, v) + 0.4 * r * r * dot(w, w)));
+  }
   return v0 + g * double(s.steps) * s.dt;
 }
 

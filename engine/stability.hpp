@@ -43,7 +43,8 @@ struct Stability {
 Stability assess(const Scene& scene, double v_max);
 // The fastest speed the scene can produce: for a silo, free fall from `top` (m; the highest
 // insertion, at least the silo height) at the largest insertion speed; for an explicit scene,
-// the largest initial speed plus free fall over the whole run.
+// the largest initial speed (spin energy included: sqrt(|v|^2 + 2/5 R^2 |w|^2)) plus free fall
+// over the whole run.
 double fastest_speed(const Scene& scene, double top = 0.0);
 
 // Start-up warnings on the time step (empty when dt is safe); throws SceneError when dt is

@@ -225,3 +225,19 @@ TEST_CASE("a scene at rest, without gravity, that starts in contact runs", "[sta
   CHECK(r.exit_code == exit_ok);
   CHECK(assess(s, fastest_speed(s)).overlap_limit == s.initial_overlap_max);
 }
+
+TEST_CASE("a spinning sphere's energy counts in the fastest speed", "[stability][quasi2d]") {
+  // The quasi-2D face-hit reference (vy = -0.2 m/s, spin (300, 50, -400) rad/s) cut to 20
+  // steps: with the spin's energy left out of v_max, the derived overlap limit (0.0142 R) sat
+  // below the face impact's legitimate peak (0.0152 R at step 7) and stopped the run.
+  Scene s = load_scene(test::reference_dir() + "/cases/q3d_face_hits.toml");
+  s.steps = 20;
+  s.trajectory = temp("face_hits_short");
+  const double r = 0.5 * s.particles[0].diameter;
+  const Vec3 v = s.particles[0].velocity3(), w = s.particles[0].omega3();
+  CHECK(fastest_speed(s) ==
+        std::sqrt(dot(v, v) + 0.4 * r * r * dot(w, w)) + 9.81 * 20 * s.dt); // g along -z
+  const auto res = run_scene(s);
+  INFO(res.message);
+  CHECK(res.exit_code == exit_ok);
+}
