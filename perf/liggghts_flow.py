@@ -10,7 +10,7 @@ other's (the flow is chaotic and summation orders differ in the last bit), so th
 is statistical: the difference in units of its combined error.
 
     python3 perf/liggghts_flow.py [--model planar|quasi2d] [--packing FILE] [--out DIR]
-                                  [--steps 20000]
+                                  [--steps 20000] [--outlet 10]
 
 Prints a Markdown table; docs/models.md has the committed results.
 """
@@ -85,7 +85,9 @@ def main():
     ap.add_argument("--out", default="runs/compare_flow")
     ap.add_argument("--model", default="planar", choices=["planar", "quasi2d"])
     ap.add_argument("--packing", default="")
+    ap.add_argument("--outlet", type=float, default=lc.OUTLET_D, help="D / d")
     a = ap.parse_args()
+    lc.OUTLET_D = a.outlet  # the scenes' outlet (the packing does not depend on it)
     rows = lc.settled_packing(a.build, a.out, a.model, a.packing)
     n = len(rows)
     deck_dir = os.path.join(a.out, "liggghts")
