@@ -115,24 +115,15 @@ inline PairEval<S> evaluate_pair(const ContactLaw& law, const ParticleState& p, 
   const double m_star = mi * mj / (mi + mj);
   const double ci = ri - 0.5 * delta, cj = rj - 0.5 * delta;
   const VecT<S> v_rel = velocity<S>(p, i) - velocity<S>(p, j);
-  SpinT<S> w_lever;
-  if constexpr (S)
-    w_lever = ci * spin<S>(p, i) + cj * spin<S>(p, j);
-  else
-    w_lever = ci * p.w[i] + cj * p.w[j];
+  const SpinT<S> w_lever = ci * spin<S>(p, i) + cj * spin<S>(p, j);
   VecT<S> shear = get<S>(list.sx, list.sy, list.sz, k);
   const auto c = hertz_mindlin<VecT<S>, SpinT<S>>(law, r_star, m_star, d, rinv, delta, v_rel,
                                                   w_lever, shear, update_shear, dt);
   put<S>(list.sx, list.sy, list.sz, k, shear);
   e.touching = true;
   e.force = c.force;
-  if constexpr (S) {
-    e.ti = (-ci) * c.n_cross_ft;
-    e.tj = (-cj) * c.n_cross_ft;
-  } else {
-    e.ti = -ci * c.n_cross_ft;
-    e.tj = -cj * c.n_cross_ft;
-  }
+  e.ti = -ci * c.n_cross_ft;
+  e.tj = -cj * c.n_cross_ft;
   e.ratio = delta / std::fmin(ri, rj);
   return e;
 }
@@ -225,10 +216,7 @@ ContactStats wall_forces_t(const ContactLaw& law, const Wall& wall, Geometry con
         hertz_mindlin<VecT<S>, SpinT<S>>(law, ri, p.mass[i], wc.d, rinv, delta, velocity<S>(p, i),
                                          ci * spin<S>(p, i), shear, update_shear, dt);
     put<S>(s.x, s.y, s.z, i, shear);
-    if constexpr (S)
-      add<S>(f, i, c.force, (-ci) * c.n_cross_ft);
-    else
-      add<S>(f, i, c.force, -ci * c.n_cross_ft);
+    add<S>(f, i, c.force, -ci * c.n_cross_ft);
     if (out_x) out_fx[i] = c.force.x;
     if (out_z) out_fz[i] = c.force.z;
     const double ratio = delta / ri;
