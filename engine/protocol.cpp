@@ -190,6 +190,7 @@ private:
   State st_;
   double d_, width_, height_, outlet_;
   std::vector<std::uint8_t> exited_;
+  std::vector<std::uint32_t> low_; // below(), reused
   std::vector<double> radii_;
   Frame frame_; // reused by record()
   std::vector<Clog> clogs_;
@@ -487,9 +488,10 @@ void SiloRun::after_step() {
   const bool open = st_.phase >= warmup;
   if (open) {
     // Exits: a centre crossing z = 0 (only possible through the outlet).
+    world_.below(0.0, low_);
     std::vector<std::uint32_t> out;
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      if (!exited_[p.id[i]] && p.z[i] < 0.0) {
+    for (const std::uint32_t i : low_) {
+      if (!exited_[p.id[i]]) {
         exited_[p.id[i]] = 1;
         out.push_back(p.id[i]);
       }
@@ -531,8 +533,8 @@ void SiloRun::after_step() {
     // Re-insertion of everything 4 d below the outlet (exited or moved there).
     // (after the arch removal above, which moves particles down there too)
     std::vector<std::size_t> drop;
-    for (std::size_t i = 0; i < p.size(); ++i)
-      if (p.z[i] < -q_.reinsert_drop_d * d_) drop.push_back(i);
+    world_.below(-q_.reinsert_drop_d * d_, low_);
+    drop.assign(low_.begin(), low_.end());
     if (!drop.empty()) {
       std::sort(drop.begin(), drop.end(), [&](auto a, auto b) { return p.id[a] < p.id[b]; });
       const double top = packing_top();

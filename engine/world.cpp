@@ -31,19 +31,53 @@ void World::index_ids() {
   for (std::size_t k = 0; k < p_.size(); ++k) index_of_id_[p_.id[k]] = std::uint32_t(k);
 }
 
+namespace {
+template <bool S> double kinetic_t(const Particles& p, std::size_t i) {
+  const double m = p.mass[i], r = p.radius[i];
+  if constexpr (S)
+    return 0.5 * m * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]) +
+           0.5 * 0.4 * m * r * r * (p.wx[i] * p.wx[i] + p.w[i] * p.w[i] + p.wz[i] * p.wz[i]);
+  else
+    return 0.5 * m * (p.vx[i] * p.vx[i] + p.vz[i] * p.vz[i]) +
+           0.5 * 0.4 * m * r * r * p.w[i] * p.w[i];
+}
+} // namespace
+
 double World::particle_kinetic(std::size_t i) const {
-  const double m = p_.mass[i], r = p_.radius[i];
-  if (p_.spatial)
-    return 0.5 * m * (p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i]) +
-           0.5 * 0.4 * m * r * r * (p_.wx[i] * p_.wx[i] + p_.w[i] * p_.w[i] + p_.wz[i] * p_.wz[i]);
-  return 0.5 * m * (p_.vx[i] * p_.vx[i] + p_.vz[i] * p_.vz[i]) +
-         0.5 * 0.4 * m * r * r * p_.w[i] * p_.w[i];
+  return p_.spatial ? kinetic_t<true>(p_, i) : kinetic_t<false>(p_, i);
 }
 
 double World::kinetic_energy() const {
+  // Sums over fixed blocks of particles, added in block order: the same bits whatever the
+  // threads (each thread's blocks are about its integration range).
+  constexpr std::size_t block = 256;
+  const std::size_t n = p_.size(), blocks = (n + block - 1) / block;
+  block_sums_.assign(blocks, 0.0);
+#pragma omp parallel for schedule(static) if (n > chunk)
+  for (std::size_t b = 0; b < blocks; ++b) {
+    const std::size_t first = b * block, last = std::min(n, first + block);
+    double e = 0.0;
+    if (p_.spatial)
+      for (std::size_t i = first; i < last; ++i) e += kinetic_t<true>(p_, i);
+    else
+      for (std::size_t i = first; i < last; ++i) e += kinetic_t<false>(p_, i);
+    block_sums_[b] = e;
+  }
   double e = 0.0;
-  for (std::size_t i = 0; i < p_.size(); ++i) e += particle_kinetic(i);
+  for (double s : block_sums_) e += s;
   return e;
+}
+
+void World::below(double z, std::vector<std::uint32_t>& out) const {
+  range_lists_.resize(range_count());
+  for_ranges_indexed(p_.size(), [&](std::size_t t, std::size_t b, std::size_t e) {
+    auto& l = range_lists_[t];
+    l.clear();
+    for (std::size_t i = b; i < e; ++i)
+      if (p_.z[i] < z) l.push_back(std::uint32_t(i));
+  });
+  out.clear();
+  for (const auto& l : range_lists_) out.insert(out.end(), l.begin(), l.end());
 }
 
 double World::particle_energy(std::size_t i) const {
@@ -74,22 +108,30 @@ Energy World::energy() const {
 std::vector<std::uint8_t> World::touching() const {
   std::vector<std::uint8_t> t(p_.size(), 0);
   const auto pi = pairs_.first(), pj = pairs_.second();
-  for (std::size_t k = 0; k < pi.size(); ++k) {
-    const auto i = pi[k], j = pj[k];
-    const double dx = p_.x[i] - p_.x[j], dz = p_.z[i] - p_.z[j], rs = p_.radius[i] + p_.radius[j];
-    if (p_.spatial ? in_contact(dx, p_.y[i] - p_.y[j], dz, rs) : in_contact(dx, dz, rs))
-      t[i] = t[j] = 1;
-  }
+  for_ranges(pi.size(), [&](std::size_t b, std::size_t e) {
+    for (std::size_t k = b; k < e; ++k) {
+      const auto i = pi[k], j = pj[k];
+      const double dx = p_.x[i] - p_.x[j], dz = p_.z[i] - p_.z[j];
+      const double rs = p_.radius[i] + p_.radius[j];
+      if (p_.spatial ? in_contact(dx, p_.y[i] - p_.y[j], dz, rs) : in_contact(dx, dz, rs)) {
+        // Threads may mark the same particle: each writes 1.
+        std::atomic_ref<std::uint8_t>(t[i]).store(1, std::memory_order_relaxed);
+        std::atomic_ref<std::uint8_t>(t[j]).store(1, std::memory_order_relaxed);
+      }
+    }
+  });
   // Every particle (not the near lists: a particle placed since the last rebuild is missing
   // from them until the next force evaluation).
-  for (const Wall& w : walls_)
-    for (std::size_t i = 0; i < p_.size(); ++i) {
-      if (t[i]) continue;
-      if (p_.spatial
-              ? wall_touches(w, wall_contact(w, Vec3{p_.x[i], p_.y[i], p_.z[i]}), p_.radius[i])
-              : wall_touches(w, wall_contact(w, Vec2{p_.x[i], p_.z[i]}), p_.radius[i]))
-        t[i] = 1;
-    }
+  for_ranges(p_.size(), [&](std::size_t b, std::size_t e) {
+    for (const Wall& w : walls_)
+      for (std::size_t i = b; i < e; ++i) {
+        if (t[i]) continue;
+        if (p_.spatial
+                ? wall_touches(w, wall_contact(w, Vec3{p_.x[i], p_.y[i], p_.z[i]}), p_.radius[i])
+                : wall_touches(w, wall_contact(w, Vec2{p_.x[i], p_.z[i]}), p_.radius[i]))
+          t[i] = 1;
+      }
+  });
   return t;
 }
 
@@ -120,7 +162,8 @@ void World::rebuild_neighbours() {
   const std::int64_t rows = grid_.rows(), band = 16;
   const std::int64_t bands = (rows + band - 1) / band;
   band_keys_.resize(std::size_t(bands));
-#pragma omp parallel for schedule(static) if (bands > 1 && p_.size() > chunk)
+  // Dynamic: the bands near the free surface and above it hold few particles.
+#pragma omp parallel for schedule(dynamic) if (bands > 1 && p_.size() > chunk)
   for (std::int64_t b = 0; b < bands; ++b) {
     band_keys_[std::size_t(b)].clear();
     grid_.candidate_pairs(p_.x, p_.z, p_.radius, p_.id, config_.skin, band_keys_[std::size_t(b)],
@@ -130,13 +173,28 @@ void World::rebuild_neighbours() {
   for (const auto& k : band_keys_) keys_.insert(keys_.end(), k.begin(), k.end());
   sort_pair_keys(keys_, index_of_id_.size(), sort_scratch_, sort_count_);
   pairs_.rebuild(keys_, index_of_id_, p_.spatial);
-  forget_separated(p_.state(), pairs_.view());
-  pair_incidence(pairs_.first(), pairs_.second(), p_.size(), incidence_start_, slot_of_);
-  x_built_ = p_.x;
-  z_built_ = p_.z;
-  y_built_ = p_.y;
+  // Separated pairs keep their shear until here only with keep_until_rebuild; otherwise the
+  // contact law, which runs next on the same positions, zeroes them itself.
+  if (config_.pair_law.keep_shear_until_rebuild) {
+    const auto list = pairs_.view();
+    for_ranges(pairs_.size(), [&](std::size_t b, std::size_t e) {
+      forget_separated(p_.state(), list.subrange(b, e));
+    });
+  }
+  // The incidence lists and the positions at this build, beside the walls' lists.
+#pragma omp parallel sections if (p_.size() > chunk)
+  {
+#pragma omp section
+    {
+      pair_incidence(pairs_.first(), pairs_.second(), p_.size(), incidence_start_, slot_of_);
+      x_built_ = p_.x;
+      z_built_ = p_.z;
+      y_built_ = p_.y;
+    }
+#pragma omp section
+    rebuild_wall_lists();
+  }
   force_rebuild_ = false;
-  rebuild_wall_lists();
 }
 
 void World::rebuild_wall_lists() {
@@ -178,8 +236,9 @@ StepFailure World::compute_forces(bool update_shear) {
   if (needs_rebuild()) rebuild_neighbours();
   // Pairs first, then the walls in scene order: the order LIGGGHTS sums them in. The pairs in
   // two passes that threads share without changing a bit: the contact law on fixed chunks of
-  // the list (their statistics merged in chunk order), then every particle sums its pairs'
-  // results in list order (the incidence lists), as the one-pass kernel would.
+  // the list, each pair writing its own results, then every particle sums its pairs' results
+  // in list order (the incidence lists), as the one-pass kernel would, and adds its walls'
+  // forces in scene order. The statistics are a count and a maximum: the same in any order.
   const std::size_t np = pairs_.size(), n = p_.size();
   if (p_.spatial)
     slots3_.resize(2 * np);
@@ -189,41 +248,88 @@ StepFailure World::compute_forces(bool update_shear) {
   const auto state = p_.state();
   const auto forces = p_.forces();
   const auto list = pairs_.view();
-  const std::size_t nchunks = (np + chunk - 1) / chunk;
+  // Each thread takes a contiguous run of chunks (so that a pair's shear and slots stay in
+  // one core's cache from step to step). The runs are cut so that they should take the same
+  // time: a chunk's cost is its pairs plus its contacts thrice (at the last step), and each
+  // thread's share of the cost is inverse to its seconds per unit of cost, averaged over the
+  // last steps (the list is in stable-id order, its dense and sparse parts are not spread
+  // evenly over it, and the cores of a shared machine do not run equally fast). The cut
+  // changes no bit: each pair writes its own results, and the statistics are a count and a
+  // maximum.
+  constexpr std::size_t pchunk = 256;
+  const std::size_t nchunks = (np + pchunk - 1) / pchunk;
+  if (chunk_cost_.size() != nchunks) chunk_cost_.assign(nchunks, 1.0);
   chunk_stats_.assign(std::max<std::size_t>(nchunks, 1), ContactStats{});
-#pragma omp parallel for schedule(static) if (nchunks > 1)
-  for (std::size_t c = 0; c < nchunks; ++c) {
-    const std::size_t b = c * chunk, e = std::min(np, b + chunk);
+  chunk_prefix_.resize(nchunks + 1);
+  chunk_prefix_[0] = 0.0;
+  for (std::size_t c = 0; c < nchunks; ++c)
+    chunk_prefix_[c + 1] = chunk_prefix_[c] + chunk_cost_[c];
+  const std::size_t threads = range_count();
+  if (thread_pace_.size() != threads) thread_pace_.assign(threads, 0.0);
+  auto pair_chunk = [&](std::size_t c) {
+    const std::size_t b = c * pchunk, e = std::min(np, b + pchunk);
     chunk_stats_[c] =
         config_.simd
             ? pair_results_simd(config_.pair_law, state, list, res, b, e, config_.dt, update_shear)
             : pair_results(config_.pair_law, state, list, res, b, e, config_.dt, update_shear);
+  };
+#pragma omp parallel if (np > chunk)
+  {
+    const std::size_t t = std::size_t(omp_get_thread_num()),
+                      nt = std::size_t(omp_get_num_threads());
+    // Thread u's share of the cost: 1 / pace, or even while a pace is unknown.
+    bool known = true;
+    for (std::size_t u = 0; u < nt; ++u) known = known && thread_pace_[u] > 0.0;
+    double total = 0.0;
+    for (std::size_t u = 0; u < nt; ++u) total += known ? 1.0 / thread_pace_[u] : 1.0;
+    auto cut = [&](std::size_t u) { // the first chunk of thread u's run
+      double before = 0.0;
+      for (std::size_t v = 0; v < u; ++v) before += known ? 1.0 / thread_pace_[v] : 1.0;
+      const double target = chunk_prefix_[nchunks] * before / total;
+      return std::size_t(std::lower_bound(chunk_prefix_.begin(), chunk_prefix_.end(), target) -
+                         chunk_prefix_.begin());
+    };
+    const std::size_t cb = t == 0 ? 0 : cut(t), ce = t + 1 == nt ? nchunks : cut(t + 1);
+#pragma omp barrier
+    const double start = omp_get_wtime();
+    for (std::size_t c = cb; c < ce; ++c) pair_chunk(c);
+    const double seconds = omp_get_wtime() - start;
+    double cost = 0.0;
+    for (std::size_t c = cb; c < ce; ++c) {
+      const std::size_t pairs = std::min(np, (c + 1) * pchunk) - c * pchunk;
+      chunk_cost_[c] = double(pairs) + 3.0 * double(chunk_stats_[c].contacts);
+      cost += chunk_cost_[c];
+    }
+    if (cost > 0.0) {
+      const double pace = seconds / cost;
+      thread_pace_[t] = thread_pace_[t] > 0.0 ? 0.9 * thread_pace_[t] + 0.1 * pace : pace;
+    }
   }
   ContactStats stats;
   for (std::size_t c = 0; c < nchunks; ++c) merge(stats, chunk_stats_[c]);
-  for_ranges(n, [&](std::size_t b, std::size_t e) {
+  range_stats_.assign(range_count(), ContactStats{});
+  for_ranges_indexed(n, [&](std::size_t t, std::size_t b, std::size_t e) {
     if (p_.spatial)
       accumulate_pairs(incidence_start_, slots3_, forces, b, e);
     else
       accumulate_pairs(incidence_start_, slots_, forces, b, e);
-  });
-  for (std::size_t w = 0; w < walls_.size(); ++w) {
-    const std::span<double> ox = tracked_force(w);
-    const std::span<const std::uint32_t> near = wall_near_[w];
-    const std::size_t wchunks = (near.size() + chunk - 1) / chunk;
-    chunk_stats_.assign(std::max<std::size_t>(wchunks, 1), ContactStats{});
-#pragma omp parallel for schedule(static) if (wchunks > 1)
-    for (std::size_t c = 0; c < wchunks; ++c) {
-      const std::size_t b = c * chunk, e = std::min(near.size(), b + chunk);
-      const auto part = near.subspan(b, e - b);
-      chunk_stats_[c] = config_.simd
-                            ? wall_forces_simd(config_.wall_law, walls_[w], state, part,
+    ContactStats s;
+    for (std::size_t w = 0; w < walls_.size(); ++w) {
+      // This range's part of the wall's list (which is in memory order).
+      const std::span<const std::uint32_t> near = wall_near_[w];
+      const auto lo = std::lower_bound(near.begin(), near.end(), std::uint32_t(b));
+      const auto hi = std::lower_bound(lo, near.end(), std::uint32_t(e));
+      const auto part = near.subspan(std::size_t(lo - near.begin()), std::size_t(hi - lo));
+      if (part.empty()) continue;
+      const std::span<double> ox = tracked_force(w);
+      merge(s, config_.simd ? wall_forces_simd(config_.wall_law, walls_[w], state, part,
                                                wall_shear(w), forces, config_.dt, update_shear, ox)
                             : wall_forces(config_.wall_law, walls_[w], state, part, wall_shear(w),
-                                          forces, config_.dt, update_shear, ox);
+                                          forces, config_.dt, update_shear, ox));
     }
-    for (std::size_t c = 0; c < wchunks; ++c) merge(stats, chunk_stats_[c]);
-  }
+    range_stats_[t] = s;
+  });
+  for (const auto& s : range_stats_) merge(stats, s);
   contacts_ = stats.contacts;
   max_overlap_ = stats.max_overlap_ratio;
   if (!(max_overlap_ <= config_.max_overlap_ratio)) {

@@ -84,6 +84,8 @@ public:
   void clear_shear_history();
 
   double kinetic_energy() const; // translational + rotational, J
+  // The particles (memory indices, ascending) whose centre is below height z.
+  void below(double z, std::vector<std::uint32_t>& out) const;
   // Kinetic, gravitational and elastic energy of the present state (the contacts as of the
   // last force evaluation, at the present positions).
   Energy energy() const;
@@ -105,18 +107,29 @@ private:
   // Calls f(begin, end) on an even split of [0, n) over the threads (one range when n is
   // small): for loops whose every iteration is independent, so the split changes no bit.
   template <class F> void for_ranges(std::size_t n, F f) const {
+    for_ranges_indexed(n, [&](std::size_t, std::size_t b, std::size_t e) { f(b, e); });
+  }
+  // The same, f(range, begin, end) with the range's index (below range_count()).
+  template <class F> void for_ranges_indexed(std::size_t n, F f) const {
 #ifdef _OPENMP
     if (n > chunk) {
 #pragma omp parallel
       {
         const std::size_t t = std::size_t(omp_get_thread_num()),
                           nt = std::size_t(omp_get_num_threads());
-        f(n * t / nt, n * (t + 1) / nt);
+        f(t, n * t / nt, n * (t + 1) / nt);
       }
       return;
     }
 #endif
-    f(0, n);
+    f(0, 0, n);
+  }
+  static std::size_t range_count() {
+#ifdef _OPENMP
+    return std::size_t(omp_get_max_threads());
+#else
+    return 1;
+#endif
   }
   void index_ids(); // index_of_id_ from p_.id
   // Kinetic + gravitational energy of particle i, and with only = i the elastic energy of its
@@ -143,7 +156,11 @@ private:
   std::vector<PairSlot> slots_;              // per pair side, in particle order
   std::vector<PairSlot3> slots3_;            // the same, quasi-2D
   std::vector<std::uint32_t> incidence_start_, slot_of_; // each particle's slots; pairs'
-  std::vector<ContactStats> chunk_stats_;
+  std::vector<ContactStats> chunk_stats_, range_stats_;
+  mutable std::vector<double> block_sums_;                      // kinetic_energy()
+  mutable std::vector<std::vector<std::uint32_t>> range_lists_; // below()
+  std::vector<double> chunk_cost_, chunk_prefix_; // the pair chunks: cost at the last step
+  std::vector<double> thread_pace_; // seconds per unit of pair cost, by thread (averaged)
   std::vector<std::vector<std::uint64_t>> band_keys_; // candidate keys per band of cell rows
   std::vector<std::uint64_t> sort_scratch_;
   std::vector<std::uint32_t> sort_count_;

@@ -28,7 +28,11 @@ struct ParticleForces {
 struct PairListView {
   std::span<const std::uint32_t> i, j;
   std::span<double> sx, sz;
-  std::span<double> sy = {}; // quasi-2D only
+  std::span<double> sy = {};                                  // quasi-2D only
+  PairListView subrange(std::size_t b, std::size_t e) const { // the pairs [b, e)
+    return {i.subspan(b, e - b), j.subspan(b, e - b), sx.subspan(b, e - b), sz.subspan(b, e - b),
+            sy.empty() ? sy : sy.subspan(b, e - b)};
+  }
 };
 
 // A wall: a one-sided infinite line through p with unit normal n (particles live on the side
