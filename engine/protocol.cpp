@@ -509,7 +509,8 @@ void SiloRun::after_step() {
       event(Event::Kind::exited, 0.0, out);
     }
     // Clogs: armed after an exit since opening or the last removal.
-    if (st_.exits_since_removal > 0 && world_.kinetic_energy() <= q_.clog_energy) {
+    bool moved = false; // by an arch removal, below
+    if (st_.exits_since_removal > 0 && !world_.kinetic_energy_above(q_.clog_energy, low_)) {
       clogs_.push_back({st_.last_exit_time, world_.step_count(), t, st_.exits_since_removal});
       event(Event::Kind::clog_onset, st_.last_exit_time, {});
       if (q_.count_collisions) {
@@ -520,6 +521,7 @@ void SiloRun::after_step() {
       if (st_.phase >= record_consecutive)
         st_.clogged_in_record += t - std::max(st_.last_exit_time, st_.record_start);
       remove_arch();
+      moved = true;
       st_.exits_since_removal = 0;
     } else if (st_.waiting_for_exit && t - st_.removal_time > q_.arch_wait) {
       if (st_.layers_removed >= q_.arch_max_layers) {
@@ -527,14 +529,17 @@ void SiloRun::after_step() {
       } else {
         if (st_.phase >= record_consecutive) st_.clogged_in_record += t - st_.removal_time;
         remove_arch();
+        moved = true;
         ++clogs_.back().layers;
       }
     }
     // Re-insertion of everything 4 d below the outlet (exited or moved there).
     // (after the arch removal above, which moves particles down there too)
+    const double drop_z = -q_.reinsert_drop_d * d_;
     std::vector<std::size_t> drop;
-    world_.below(-q_.reinsert_drop_d * d_, low_);
-    drop.assign(low_.begin(), low_.end());
+    if (moved) world_.below(drop_z, low_); // else low_ (below 0) holds them all
+    for (const std::uint32_t i : low_)
+      if (p.z[i] < drop_z) drop.push_back(i);
     if (!drop.empty()) {
       std::sort(drop.begin(), drop.end(), [&](auto a, auto b) { return p.id[a] < p.id[b]; });
       const double top = packing_top();

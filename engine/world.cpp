@@ -68,6 +68,13 @@ double World::kinetic_energy() const {
   return e;
 }
 
+bool World::kinetic_energy_above(double limit, std::span<const std::uint32_t> some) const {
+  double part = 0.0;
+  for (const std::uint32_t i : some) part += particle_kinetic(i);
+  if (part > limit * (1.0 + 1e-9) && limit >= 0.0) return true;
+  return !(kinetic_energy() <= limit);
+}
+
 void World::below(double z, std::vector<std::uint32_t>& out) const {
   range_lists_.resize(range_count());
   for_ranges_indexed(p_.size(), [&](std::size_t t, std::size_t b, std::size_t e) {
@@ -135,24 +142,30 @@ std::vector<std::uint8_t> World::touching() const {
   return t;
 }
 
-bool World::needs_rebuild() const {
-  if (config_.rebuild_every_step || force_rebuild_ || x_built_.size() != p_.size() ||
-      wall_near_.size() != walls_.size())
-    return true;
+bool World::finite(std::size_t i) const {
+  return std::isfinite(p_.x[i]) && std::isfinite(p_.z[i]) && std::isfinite(p_.vx[i]) &&
+         std::isfinite(p_.vz[i]) && std::isfinite(p_.w[i]) &&
+         (!p_.spatial || (std::isfinite(p_.y[i]) && std::isfinite(p_.vy[i]) &&
+                          std::isfinite(p_.wx[i]) && std::isfinite(p_.wz[i])));
+}
+
+void World::scan(std::size_t b, std::size_t e, Scan& out) const {
+  // The displacement test only where the list may still hold (else a rebuild is due anyway).
+  const bool test_moved = !(config_.rebuild_every_step || force_rebuild_ ||
+                            x_built_.size() != p_.size() || wall_near_.size() != walls_.size());
   const double half = 0.5 * config_.skin;
   const double limit = half * half;
-  std::atomic<bool> moved{false};
-  for_ranges(p_.size(), [&](std::size_t b, std::size_t e) {
-    for (std::size_t i = b; i < e; ++i) {
+  bool bad = false, moved = false;
+  for (std::size_t i = b; i < e; ++i) {
+    bad = bad || !finite(i);
+    if (test_moved) {
       const double dx = p_.x[i] - x_built_[i], dz = p_.z[i] - z_built_[i];
       const double dy = p_.spatial ? p_.y[i] - y_built_[i] : 0.0;
-      if (!(dx * dx + dz * dz + dy * dy <= limit)) { // also true for NaN
-        moved.store(true, std::memory_order_relaxed);
-        return;
-      }
+      moved = moved || !(dx * dx + dz * dz + dy * dy <= limit); // also true for NaN
     }
-  });
-  return moved.load();
+  }
+  if (bad) out.bad.store(true, std::memory_order_relaxed);
+  if (moved) out.moved.store(true, std::memory_order_relaxed);
 }
 
 void World::rebuild_neighbours() {
@@ -210,22 +223,13 @@ std::span<double> World::tracked_force(std::size_t w) {
   return {};
 }
 
-StepFailure World::compute_forces(bool update_shear) {
-  auto finite = [&](std::size_t i) {
-    return std::isfinite(p_.x[i]) && std::isfinite(p_.z[i]) && std::isfinite(p_.vx[i]) &&
-           std::isfinite(p_.vz[i]) && std::isfinite(p_.w[i]) &&
-           (!p_.spatial || (std::isfinite(p_.y[i]) && std::isfinite(p_.vy[i]) &&
-                            std::isfinite(p_.wx[i]) && std::isfinite(p_.wz[i])));
-  };
-  std::atomic<bool> bad{false};
-  for_ranges(p_.size(), [&](std::size_t b, std::size_t e) {
-    for (std::size_t i = b; i < e; ++i)
-      if (!finite(i)) {
-        bad.store(true, std::memory_order_relaxed);
-        return;
-      }
-  });
-  if (bad.load()) {
+StepFailure World::compute_forces(bool update_shear, const Scan* scanned) {
+  Scan here;
+  if (!scanned) {
+    for_ranges(p_.size(), [&](std::size_t b, std::size_t e) { scan(b, e, here); });
+    scanned = &here;
+  }
+  if (scanned->bad.load()) {
     std::size_t i = 0;
     while (finite(i)) ++i; // the first one, whatever the threads
     char buf[200];
@@ -233,7 +237,9 @@ StepFailure World::compute_forces(bool update_shear) {
                   p_.id[i], (unsigned long long)step_);
     return {true, buf};
   }
-  if (needs_rebuild()) rebuild_neighbours();
+  if (config_.rebuild_every_step || force_rebuild_ || x_built_.size() != p_.size() ||
+      wall_near_.size() != walls_.size() || scanned->moved.load())
+    rebuild_neighbours();
   // Pairs first, then the walls in scene order: the order LIGGGHTS sums them in. The pairs in
   // two passes that threads share without changing a bit: the contact law on fixed chunks of
   // the list, each pair writing its own results, then every particle sums its pairs' results
@@ -373,9 +379,18 @@ void World::integrate(bool kick_only) {
 }
 
 StepFailure World::step() {
-  integrate(false); // kick, drift
+  // Kick and drift, and the scan of the new positions that the forces begin with, in one
+  // parallel pass.
+  const auto s = p_.state();
+  const auto f = p_.forces();
+  Scan scanned;
+  for_ranges(p_.size(), [&](std::size_t b, std::size_t e) {
+    kick(slice(s, b, e), slice(f, b, e), config_.gravity, config_.dt);
+    drift(slice(s, b, e), config_.dt);
+    scan(b, e, scanned);
+  });
   ++step_;
-  auto failure = compute_forces(true);
+  auto failure = compute_forces(true, &scanned);
   if (failure.failed) return failure;
   integrate(true); // kick
   return {};

@@ -1,6 +1,7 @@
 #pragma once
 // The simulated world: particles, walls, contact history, neighbour structure, and the step.
 // Policy (what to run, when to record) lives in the caller; the arithmetic lives in kernels/.
+#include <atomic>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -84,6 +85,10 @@ public:
   void clear_shear_history();
 
   double kinetic_energy() const; // translational + rotational, J
+  // kinetic_energy() > limit (or NaN), decided by the particles in some alone where their
+  // energy is enough (well above the limit: the full sum is never below it), without a sum
+  // over every particle.
+  bool kinetic_energy_above(double limit, std::span<const std::uint32_t> some) const;
   // The particles (memory indices, ascending) whose centre is below height z.
   void below(double z, std::vector<std::uint32_t>& out) const;
   // Kinetic, gravitational and elastic energy of the present state (the contacts as of the
@@ -138,8 +143,14 @@ private:
   double particle_kinetic(std::size_t i) const;
   double particle_gravitational(std::size_t i) const; // -m g.x
   double elastic_energy(std::size_t only = SIZE_MAX) const;
-  bool needs_rebuild() const;
-  StepFailure compute_forces(bool update_shear);
+  // The scan of the positions that a force evaluation begins with: a non-finite particle, and
+  // one that moved half the skin since the list was built.
+  struct Scan {
+    std::atomic<bool> bad{false}, moved{false};
+  };
+  bool finite(std::size_t i) const;
+  void scan(std::size_t begin, std::size_t end, Scan& out) const;
+  StepFailure compute_forces(bool update_shear, const Scan* scanned = nullptr);
 
   Particles p_;
   std::vector<Wall> walls_;
