@@ -1,0 +1,68 @@
+#!/usr/bin/env python3
+"""Speed-up from 1 to 2 (or more) threads on the reference silo in steady discharge.
+
+The warm-up phase of a run from a settled packing (discharge with re-insertion, D = 10 d,
+W = 50 d for 5000 particles, 100 d for 10000), timed by silo_run itself (summary.json,
+particle-steps per second of the warm-up). Each round runs every thread count once, in turn,
+so that a change in the machine's load falls on all of them alike; the speed-up is reported
+per round and as the median over the rounds.
+
+    python3 perf/thread_scaling.py [--build build] [--model planar|quasi2d]
+        [--particles 5000] [--steps 10000] [--rounds 5] [--threads 1,2] [--out runs/threads]
+
+The packing is settled once per model and size (out/packing_MODEL_N.bin; the quasi-2D one
+takes a few minutes). docs/speed.md has the committed results.
+"""
+import argparse, json, os, statistics, subprocess
+
+
+def scene(model, n, steps):
+    width = 50.0 * n / 5000
+    return (f'model = "{model}"\n[silo]\nwidth_d = {width}\nheight_d = 100.0\noutlet_d = 10.0\n'
+            f'particles = {n}\n[protocol]\nwarmup_steps = {steps}\n[record]\n'
+            'consecutive_frames = 0\naverage_frames = 0\n')
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--build", default="build")
+    ap.add_argument("--model", default="planar", choices=["planar", "quasi2d"])
+    ap.add_argument("--particles", type=int, default=5000)
+    ap.add_argument("--steps", type=int, default=10000)
+    ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--threads", default="1,2")
+    ap.add_argument("--out", default="runs/threads")
+    a = ap.parse_args()
+    threads = [int(t) for t in a.threads.split(",")]
+    os.makedirs(a.out, exist_ok=True)
+    tag = f"{a.model}_{a.particles}"
+    toml = os.path.join(a.out, f"{tag}.toml")
+    with open(toml, "w") as f:
+        f.write(scene(a.model, a.particles, a.steps))
+    silo = os.path.join(a.build, "engine", "silo_run")
+    packing = os.path.join(a.out, f"packing_{tag}.bin")
+    if not os.path.exists(packing):
+        subprocess.run([silo, toml, "--quiet", "--save-packing", packing, "--out",
+                        os.path.join(a.out, f"settle_{tag}")], check=True, capture_output=True)
+    rates = {t: [] for t in threads}
+    for _ in range(a.rounds):
+        for t in threads:
+            run = os.path.join(a.out, f"{tag}_t{t}")
+            subprocess.run([silo, toml, "--quiet", "--from-packing", packing, "--out", run],
+                           check=True, capture_output=True, env=dict(os.environ, OMP_NUM_THREADS=str(t)))
+            s = json.load(open(os.path.join(run, "summary.json")))
+            rates[t].append(next(p for p in s["phases"] if p["name"] == "warmup")
+                            ["particle_steps_per_second"])
+    base = threads[0]
+    print(f"{a.model}, {a.particles} particles, {a.steps} steps of discharge, {a.rounds} rounds")
+    print()
+    print("| threads | particle-steps/s (median) | speed-up per round | speed-up (median) |")
+    print("|---|---|---|---|")
+    for t in threads:
+        ratios = [r / b for r, b in zip(rates[t], rates[base])]
+        print(f"| {t} | {statistics.median(rates[t]):.3g} | "
+              f"{', '.join(f'{r:.2f}' for r in ratios)} | {statistics.median(ratios):.2f} |")
+
+
+if __name__ == "__main__":
+    main()
