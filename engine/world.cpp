@@ -369,13 +369,20 @@ ParticleForces slice(const ParticleForces& f, std::size_t b, std::size_t e) {
 }
 } // namespace
 
+void World::advance(const ParticleState& s, const ParticleForces& f, std::size_t b, std::size_t e,
+                    bool drift_too) {
+  if (config_.simd) {
+    integrate_simd(slice(s, b, e), slice(f, b, e), config_.gravity, config_.dt, true, drift_too);
+    return;
+  }
+  kick(slice(s, b, e), slice(f, b, e), config_.gravity, config_.dt);
+  if (drift_too) drift(slice(s, b, e), config_.dt);
+}
+
 void World::integrate(bool kick_only) {
   const auto s = p_.state();
   const auto f = p_.forces();
-  for_ranges(p_.size(), [&](std::size_t b, std::size_t e) {
-    kick(slice(s, b, e), slice(f, b, e), config_.gravity, config_.dt);
-    if (!kick_only) drift(slice(s, b, e), config_.dt);
-  });
+  for_ranges(p_.size(), [&](std::size_t b, std::size_t e) { advance(s, f, b, e, !kick_only); });
 }
 
 StepFailure World::step() {
@@ -385,8 +392,7 @@ StepFailure World::step() {
   const auto f = p_.forces();
   Scan scanned;
   for_ranges(p_.size(), [&](std::size_t b, std::size_t e) {
-    kick(slice(s, b, e), slice(f, b, e), config_.gravity, config_.dt);
-    drift(slice(s, b, e), config_.dt);
+    advance(s, f, b, e, true);
     scan(b, e, scanned);
   });
   ++step_;

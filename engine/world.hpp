@@ -109,6 +109,9 @@ private:
   void rebuild_wall_lists();                         // the particles within reach of each wall
   std::span<double> tracked_force(std::size_t wall); // wfx_ of a tracked wall, else empty
   void integrate(bool kick_only); // kick (and drift) every particle, in parallel chunks
+  // Kick (and drift) the particles [b, e) (SIMD or scalar, as config.simd).
+  void advance(const ParticleState& s, const ParticleForces& f, std::size_t b, std::size_t e,
+               bool drift_too);
   // Calls f(begin, end) on an even split of [0, n) over the threads (one range when n is
   // small): for loops whose every iteration is independent, so the split changes no bit.
   template <class F> void for_ranges(std::size_t n, F f) const {

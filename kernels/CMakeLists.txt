@@ -1,6 +1,7 @@
 # Hot loops only: contact law, force kernels, integration, cell grid. No I/O, no policy.
-# The SIMD pair kernel is compiled once per instruction set, each file with its own flags, and
-# chosen at run time (kernels/pair_kernel_simd.hpp); no other file needs those flags.
+# The SIMD kernels (pairs, face walls, integration) are compiled once per instruction set, each
+# file with its own flags, and chosen at run time (kernels/pair_kernel_simd.hpp); no other file
+# needs those flags.
 add_library(silo_kernels STATIC contact_kernels.cpp integrate.cpp cell_grid.cpp
   pair_kernel_simd.cpp simd_avx512f.cpp simd_avx2.cpp simd_sse2.cpp)
 target_include_directories(silo_kernels PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

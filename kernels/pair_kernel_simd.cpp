@@ -1,5 +1,7 @@
 #include "pair_kernel_simd.hpp"
 
+#include "integrate.hpp"
+
 namespace silo {
 
 namespace {
@@ -80,6 +82,29 @@ ContactStats wall_forces_simd(const ContactLaw& law, const Wall& wall, const Par
     merge(stats,
           wall_forces(law, wall, p, near.subspan(full), s, f, dt, update_shear, out_fx, out_fz));
   return stats;
+}
+
+void integrate_simd(const ParticleState& p, const ParticleForces& f, Vec2 gravity, double dt,
+                    bool kick_too, bool drift_too) {
+  static auto kernel = xsimd::dispatch<Archs>(IntegrateKernel{});
+  const std::size_t n = p.x.size(), full = n - n % simd_width();
+  IntegrateArgs a{p.x.data(),      p.z.data(),    p.vx.data(), p.vz.data(), p.w.data(),
+                  p.radius.data(), p.mass.data(), f.fx.data(), f.fz.data(), f.t.data()};
+  if (p.spatial()) {
+    a.y = p.y.data(), a.vy = p.vy.data(), a.wx = p.wx.data(), a.wz = p.wz.data();
+    a.fy = f.fy.data(), a.tx = f.tx.data(), a.tz = f.tz.data();
+  }
+  a.count = full, a.gx = gravity.x, a.gz = gravity.z, a.dt = dt;
+  a.kick = kick_too, a.drift = drift_too;
+  if (full) kernel(a);
+  if (full == n) return;
+  // The last particles by the scalar loops.
+  auto part = [&](auto sp) { return sp.empty() ? sp : sp.subspan(full); };
+  const ParticleState ps{part(p.x),    part(p.z), part(p.vx), part(p.vz), part(p.w), part(p.radius),
+                         part(p.mass), part(p.y), part(p.vy), part(p.wx), part(p.wz)};
+  const ParticleForces fs{part(f.fx), part(f.fz), part(f.t), part(f.fy), part(f.tx), part(f.tz)};
+  if (kick_too) kick(ps, fs, gravity, dt);
+  if (drift_too) drift(ps, dt);
 }
 
 std::string simd_arch() {

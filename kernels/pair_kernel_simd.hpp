@@ -47,6 +47,23 @@ struct FaceBatchArgs {
   bool update_shear;
 };
 
+// kick() and drift() on the particles 0 .. count (a batch multiple), lane by lane the same
+// IEEE operations as the scalar loops, bit for bit.
+struct IntegrateArgs {
+  double *x, *z, *vx, *vz, *w;
+  const double *radius, *mass;
+  const double *fx, *fz, *t;
+  double *y = nullptr, *vy = nullptr, *wx = nullptr, *wz = nullptr; // quasi-2D only
+  const double *fy = nullptr, *tx = nullptr, *tz = nullptr;
+  std::size_t count;
+  double gx, gz, dt;
+  bool kick, drift; // the kick, then the drift, as asked
+};
+
+struct IntegrateKernel {
+  template <class Arch> void operator()(Arch, const IntegrateArgs& a) const;
+};
+
 struct FaceKernel {
   template <class Arch>
   ContactStats operator()(Arch, const ContactLaw& law, const FaceBatchArgs& a) const;
@@ -65,6 +82,13 @@ extern template ContactStats PairKernel::operator()<xsimd::avx2>(xsimd::avx2, co
 extern template ContactStats PairKernel::operator()<xsimd::sse2>(xsimd::sse2, const ContactLaw&,
                                                                  const PairBatchArgs&) const;
 
+extern template void IntegrateKernel::operator()<xsimd::avx512f>(xsimd::avx512f,
+                                                                 const IntegrateArgs&) const;
+extern template void IntegrateKernel::operator()<xsimd::avx2>(xsimd::avx2,
+                                                              const IntegrateArgs&) const;
+extern template void IntegrateKernel::operator()<xsimd::sse2>(xsimd::sse2,
+                                                              const IntegrateArgs&) const;
+
 extern template ContactStats FaceKernel::operator()<xsimd::avx512f>(xsimd::avx512f,
                                                                     const ContactLaw&,
                                                                     const FaceBatchArgs&) const;
@@ -79,6 +103,11 @@ ContactStats wall_forces_simd(const ContactLaw& law, const Wall& wall, const Par
                               std::span<const std::uint32_t> near, const ShearView& s,
                               const ParticleForces& f, double dt, bool update_shear,
                               std::span<double> out_fx = {}, std::span<double> out_fz = {});
+
+// kick() (when kick) then drift() (when drift) on the best instruction set (the last
+// particles that do not fill a batch by the scalar loops).
+void integrate_simd(const ParticleState& p, const ParticleForces& f, Vec2 gravity, double dt,
+                    bool kick, bool drift);
 
 // The batch width of each instruction set, in doubles.
 std::size_t simd_width();

@@ -1,7 +1,8 @@
-// PairKernel for sse2, compiled with that instruction set's flags (kernels/CMakeLists.txt).
+// The SIMD kernels (pairs, faces, integration) for sse2, compiled with its flags.
 #include "pair_kernel_simd_impl.hpp"
 
 namespace silo {
+template void IntegrateKernel::operator()<xsimd::sse2>(xsimd::sse2, const IntegrateArgs&) const;
 template ContactStats FaceKernel::operator()<xsimd::sse2>(xsimd::sse2, const ContactLaw&,
                                                           const FaceBatchArgs&) const;
 template ContactStats PairKernel::operator()<xsimd::sse2>(xsimd::sse2, const ContactLaw&,

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "contact_kernels.hpp"
+#include "integrate.hpp"
 #include "material.hpp"
 #include "pair_kernel_simd.hpp"
 #include "wall_geometry.hpp"
@@ -326,4 +327,82 @@ TEST_CASE("quasi-2D: SIMD pair and face-wall kernels equal the scalar ones bit f
           });
     }
   CHECK(checked >= 96);
+}
+
+TEST_CASE("SIMD integration equals the scalar kick and drift bit for bit", "[kernels][simd]") {
+  const auto avail = xsimd::available_architectures();
+  int checked = 0;
+  for (const bool spatial : {false, true})
+    for (const std::size_t n : {203u, 64u, 5u}) {
+      std::mt19937_64 g(900 + n + spatial);
+      std::uniform_real_distribution<double> u(-1.0, 1.0);
+      // The 17 arrays of a state and its forces: x z vx vz w r m fx fz t (y vy wx wz fy tx tz).
+      std::vector<std::vector<double>> base(17, std::vector<double>(n));
+      for (std::size_t i = 0; i < n; ++i) {
+        for (int q = 0; q < 17; ++q) base[q][i] = u(g);
+        base[5][i] = 0.5e-3 * (1.0 + 0.2 * u(g)); // radius
+        base[6][i] = sphere_mass(base[5][i], 2500.0);
+        for (int q : {7, 8, 14}) base[q][i] *= 1e-4;  // forces, N
+        for (int q : {9, 15, 16}) base[q][i] *= 1e-8; // torques, N m
+      }
+      auto views = [&](std::vector<std::vector<double>>& a) {
+        ParticleState s{a[0], a[1], a[2], a[3], a[4], a[5], a[6]};
+        ParticleForces f{a[7], a[8], a[9]};
+        if (spatial) {
+          s.y = a[10], s.vy = a[11], s.wx = a[12], s.wz = a[13];
+          f.fy = a[14], f.tx = a[15], f.tz = a[16];
+        }
+        return std::pair{s, f};
+      };
+      const Vec2 gravity{0.0, -9.81};
+      const double dt = 1e-5;
+      for (const bool drift_too : {false, true}) {
+        auto ref = base;
+        auto [rs, rf] = views(ref);
+        kick(rs, rf, gravity, dt);
+        if (drift_too) drift(rs, dt);
+        auto check = [&](const char* name, auto run) {
+          auto c = base;
+          auto [s, f] = views(c);
+          run(s, f);
+          INFO(name << ", " << n << " particles, spatial " << spatial << ", drift " << drift_too);
+          for (int q = 0; q < 17; ++q)
+            CHECK(std::memcmp(c[q].data(), ref[q].data(), n * sizeof(double)) == 0);
+          ++checked;
+        };
+        auto arch = [&](auto a, const char* name) {
+          using Arch = decltype(a);
+          const std::size_t width = Arch::alignment() / sizeof(double);
+          check(name, [&](const ParticleState& s, const ParticleForces& f) {
+            const std::size_t full = n - n % width;
+            IntegrateArgs args{s.x.data(),  s.z.data(),      s.vx.data(),   s.vz.data(),
+                               s.w.data(),  s.radius.data(), s.mass.data(), f.fx.data(),
+                               f.fz.data(), f.t.data()};
+            if (spatial) {
+              args.y = s.y.data(), args.vy = s.vy.data(), args.wx = s.wx.data();
+              args.wz = s.wz.data(), args.fy = f.fy.data(), args.tx = f.tx.data();
+              args.tz = f.tz.data();
+            }
+            args.count = full, args.gx = gravity.x, args.gz = gravity.z, args.dt = dt;
+            args.kick = true, args.drift = drift_too;
+            IntegrateKernel{}(Arch{}, args);
+            auto tail = [&](auto sp) { return sp.empty() ? sp : sp.subspan(full); };
+            const ParticleState ts{tail(s.x),  tail(s.z),      tail(s.vx),   tail(s.vz),
+                                   tail(s.w),  tail(s.radius), tail(s.mass), tail(s.y),
+                                   tail(s.vy), tail(s.wx),     tail(s.wz)};
+            const ParticleForces tf{tail(f.fx), tail(f.fz), tail(f.t),
+                                    tail(f.fy), tail(f.tx), tail(f.tz)};
+            kick(ts, tf, gravity, dt);
+            if (drift_too) drift(ts, dt);
+          });
+        };
+        arch(xsimd::sse2{}, "sse2");
+        if (avail.avx2) arch(xsimd::avx2{}, "avx2");
+        if (avail.avx512f) arch(xsimd::avx512f{}, "avx512f");
+        check("dispatched", [&](const ParticleState& s, const ParticleForces& f) {
+          integrate_simd(s, f, gravity, dt, true, drift_too);
+        });
+      }
+    }
+  CHECK(checked >= 24);
 }
