@@ -10,7 +10,8 @@ opening or the previous arch removal) and the layers removed before the flow res
     python3 docs/studies/clogs.py [--build build] [--outlet 3] [--seconds 5]
         [--models planar,quasi2d] [--out runs/clogs] [--json docs/studies/clogs.json]
 
-Prints a table per model; docs/studies/README.md has the committed results.
+A run whose summary.json exists is reused (--rerun runs it again); the JSON keeps the models
+not run this time. Prints the results per model; docs/studies/README.md has the committed ones.
 """
 import argparse, json, math, os, statistics, subprocess
 
@@ -34,11 +35,13 @@ def main():
     ap.add_argument("--models", default="planar,quasi2d")
     ap.add_argument("--out", default="runs/clogs")
     ap.add_argument("--json", default="docs/studies/clogs.json")
+    ap.add_argument("--rerun", action="store_true", help="run again where a run's summary exists")
     a = ap.parse_args()
     silo = os.path.join(a.build, "engine", "silo_run")
     os.makedirs(a.out, exist_ok=True)
     steps = int(round(a.seconds / 1e-5))
-    results = {}
+    # The models not run now keep their earlier results.
+    results = json.load(open(a.json)) if os.path.exists(a.json) else {}
     for model in a.models.split(","):
         toml = os.path.join(a.out, f"{model}.toml")
         with open(toml, "w") as f:
@@ -47,9 +50,10 @@ def main():
         if not os.path.exists(packing):
             subprocess.run([silo, toml, "--quiet", "--save-packing", packing, "--out",
                             os.path.join(a.out, f"settle_{model}")], check=True, capture_output=True)
-        run = os.path.join(a.out, f"{model}_D{a.outlet:g}")
-        subprocess.run([silo, toml, "--quiet", "--from-packing", packing, "--out", run],
-                       check=True, capture_output=True)
+        run = os.path.join(a.out, f"{model}_D{a.outlet:g}_{a.seconds:g}s")
+        if a.rerun or not os.path.exists(os.path.join(run, "summary.json")):
+            subprocess.run([silo, toml, "--quiet", "--from-packing", packing, "--out", run],
+                           check=True, capture_output=True)
         s = json.load(open(os.path.join(run, "summary.json")))
         clogs = s["clogs"]
         sizes = [c["avalanche_size"] for c in clogs]
