@@ -88,8 +88,10 @@ void integrate_simd(const ParticleState& p, const ParticleForces& f, Vec2 gravit
                     bool kick_too, bool drift_too) {
   static auto kernel = xsimd::dispatch<Archs>(IntegrateKernel{});
   const std::size_t n = p.x.size(), full = n - n % simd_width();
-  IntegrateArgs a{p.x.data(),      p.z.data(),    p.vx.data(), p.vz.data(), p.w.data(),
-                  p.radius.data(), p.mass.data(), f.fx.data(), f.fz.data(), f.t.data()};
+  IntegrateArgs a{};
+  a.x = p.x.data(), a.z = p.z.data(), a.vx = p.vx.data(), a.vz = p.vz.data(), a.w = p.w.data();
+  a.radius = p.radius.data(), a.mass = p.mass.data();
+  a.fx = f.fx.data(), a.fz = f.fz.data(), a.t = f.t.data();
   if (p.spatial()) {
     a.y = p.y.data(), a.vy = p.vy.data(), a.wx = p.wx.data(), a.wz = p.wz.data();
     a.fy = f.fy.data(), a.tx = f.tx.data(), a.tz = f.tz.data();

@@ -375,9 +375,11 @@ TEST_CASE("SIMD integration equals the scalar kick and drift bit for bit", "[ker
           const std::size_t width = Arch::alignment() / sizeof(double);
           check(name, [&](const ParticleState& s, const ParticleForces& f) {
             const std::size_t full = n - n % width;
-            IntegrateArgs args{s.x.data(),  s.z.data(),      s.vx.data(),   s.vz.data(),
-                               s.w.data(),  s.radius.data(), s.mass.data(), f.fx.data(),
-                               f.fz.data(), f.t.data()};
+            IntegrateArgs args{};
+            args.x = s.x.data(), args.z = s.z.data(), args.vx = s.vx.data();
+            args.vz = s.vz.data(), args.w = s.w.data(), args.radius = s.radius.data();
+            args.mass = s.mass.data(), args.fx = f.fx.data(), args.fz = f.fz.data();
+            args.t = f.t.data();
             if (spatial) {
               args.y = s.y.data(), args.vy = s.vy.data(), args.wx = s.wx.data();
               args.wz = s.wz.data(), args.fy = f.fy.data(), args.tx = f.tx.data();
