@@ -81,6 +81,7 @@ public:
     janssen_left_.assign(std::size_t(std::ceil(q_.height_d * 2)) + 1, 0.0);
     janssen_right_ = janssen_left_;
     world_.track_wall_forces({0, 1});
+    world_.watch_below(0.0); // the exits, after every step
   }
 
   RunResult run();

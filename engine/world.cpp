@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -12,6 +13,20 @@
 #include "pair_kernel_simd.hpp"
 #include "state_io.hpp"
 #include "wall_geometry.hpp"
+
+#ifndef _OPENMP // a build without OpenMP: one thread
+namespace {
+int omp_get_thread_num() {
+  return 0;
+}
+int omp_get_num_threads() {
+  return 1;
+}
+double omp_get_wtime() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+} // namespace
+#endif
 
 namespace silo {
 
@@ -76,6 +91,10 @@ bool World::kinetic_energy_above(double limit, std::span<const std::uint32_t> so
 }
 
 void World::below(double z, std::vector<std::uint32_t>& out) const {
+  if (z == watch_z_ && watched_version_ == version_) { // from the last step's last pass
+    out = watched_;
+    return;
+  }
   range_lists_.resize(range_count());
   for_ranges_indexed(p_.size(), [&](std::size_t t, std::size_t b, std::size_t e) {
     auto& l = range_lists_[t];
@@ -223,7 +242,7 @@ std::span<double> World::tracked_force(std::size_t w) {
   return {};
 }
 
-StepFailure World::compute_forces(bool update_shear, const Scan* scanned) {
+StepFailure World::compute_forces(bool update_shear, const Scan* scanned, bool kick_after) {
   Scan here;
   if (!scanned) {
     for_ranges(p_.size(), [&](std::size_t b, std::size_t e) { scan(b, e, here); });
@@ -314,6 +333,8 @@ StepFailure World::compute_forces(bool update_shear, const Scan* scanned) {
   ContactStats stats;
   for (std::size_t c = 0; c < nchunks; ++c) merge(stats, chunk_stats_[c]);
   range_stats_.assign(range_count(), ContactStats{});
+  const bool watching = kick_after && !std::isnan(watch_z_);
+  if (watching) range_lists_.resize(range_count());
   for_ranges_indexed(n, [&](std::size_t t, std::size_t b, std::size_t e) {
     if (p_.spatial)
       accumulate_pairs(incidence_start_, slots3_, forces, b, e);
@@ -334,8 +355,24 @@ StepFailure World::compute_forces(bool update_shear, const Scan* scanned) {
                                           forces, config_.dt, update_shear, ox));
     }
     range_stats_[t] = s;
+    if (kick_after) {
+      // The step's last kick, on forces that are complete for this range; and the particles
+      // below the watched height (the kick moves none).
+      advance(state, forces, b, e, false);
+      if (watching) {
+        auto& l = range_lists_[t];
+        l.clear();
+        for (std::size_t i = b; i < e; ++i)
+          if (p_.z[i] < watch_z_) l.push_back(std::uint32_t(i));
+      }
+    }
   });
   for (const auto& s : range_stats_) merge(stats, s);
+  if (watching) {
+    watched_.clear();
+    for (const auto& l : range_lists_) watched_.insert(watched_.end(), l.begin(), l.end());
+    watched_version_ = version_;
+  }
   contacts_ = stats.contacts;
   max_overlap_ = stats.max_overlap_ratio;
   if (!(max_overlap_ <= config_.max_overlap_ratio)) {
@@ -379,12 +416,6 @@ void World::advance(const ParticleState& s, const ParticleForces& f, std::size_t
   if (drift_too) drift(slice(s, b, e), config_.dt);
 }
 
-void World::integrate(bool kick_only) {
-  const auto s = p_.state();
-  const auto f = p_.forces();
-  for_ranges(p_.size(), [&](std::size_t b, std::size_t e) { advance(s, f, b, e, !kick_only); });
-}
-
 StepFailure World::step() {
   // Kick and drift, and the scan of the new positions that the forces begin with, in one
   // parallel pass.
@@ -396,13 +427,14 @@ StepFailure World::step() {
     scan(b, e, scanned);
   });
   ++step_;
-  auto failure = compute_forces(true, &scanned);
-  if (failure.failed) return failure;
-  integrate(true); // kick
-  return {};
+  ++version_;
+  // The last kick goes with the forces' last pass (a failed step is never written, kicked or
+  // not).
+  return compute_forces(true, &scanned, true);
 }
 
 void World::permute(std::span<const std::uint32_t> order) {
+  ++version_;
   p_.permute(order);
   auto apply = [&](std::vector<double>& v) {
     std::vector<double> out(v.size());
@@ -424,6 +456,7 @@ void World::permute(std::span<const std::uint32_t> order) {
 
 std::size_t World::add_particle(std::uint32_t id, Vec3 x, Vec3 v, Vec3 w, double radius,
                                 double mass) {
+  ++version_;
   p_.add(id, x, v, w, radius, mass);
   external_work_ += particle_energy(p_.size() - 1); // placed apart from every other
   for (auto& s : wsx_) s.push_back(0.0);
@@ -439,6 +472,7 @@ std::size_t World::add_particle(std::uint32_t id, Vec3 x, Vec3 v, Vec3 w, double
 }
 
 void World::place(std::size_t i, Vec3 x, Vec3 v, Vec3 w) {
+  ++version_;
   // The energy it takes along (its contacts' springs included) and brings to a place where
   // it touches nothing.
   external_work_ -= particle_energy(i) + elastic_energy(i);
@@ -487,6 +521,7 @@ void World::save(std::FILE* f) const {
 }
 
 void World::load(std::FILE* f) {
+  ++version_;
   get_vec(f, p_.id);
   for (auto* v : p_.arrays()) get_vec(f, *v);
   for (auto* v : {&x_built_, &z_built_, &y_built_}) get_vec(f, *v);

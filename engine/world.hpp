@@ -3,6 +3,7 @@
 // Policy (what to run, when to record) lives in the caller; the arithmetic lives in kernels/.
 #include <atomic>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 #ifdef _OPENMP
@@ -91,6 +92,9 @@ public:
   bool kinetic_energy_above(double limit, std::span<const std::uint32_t> some) const;
   // The particles (memory indices, ascending) whose centre is below height z.
   void below(double z, std::vector<std::uint32_t>& out) const;
+  // A height that below() is asked about after every step: each step then finds those
+  // particles in its last parallel pass (NaN: none).
+  void watch_below(double z) { watch_z_ = z; }
   // Kinetic, gravitational and elastic energy of the present state (the contacts as of the
   // last force evaluation, at the present positions).
   Energy energy() const;
@@ -108,7 +112,6 @@ private:
   void rebuild_neighbours();
   void rebuild_wall_lists();                         // the particles within reach of each wall
   std::span<double> tracked_force(std::size_t wall); // wfx_ of a tracked wall, else empty
-  void integrate(bool kick_only); // kick (and drift) every particle, in parallel chunks
   // Kick (and drift) the particles [b, e) (SIMD or scalar, as config.simd).
   void advance(const ParticleState& s, const ParticleForces& f, std::size_t b, std::size_t e,
                bool drift_too);
@@ -153,7 +156,9 @@ private:
   };
   bool finite(std::size_t i) const;
   void scan(std::size_t begin, std::size_t end, Scan& out) const;
-  StepFailure compute_forces(bool update_shear, const Scan* scanned = nullptr);
+  // kick_after: the step's last kick in the same pass (step() only).
+  StepFailure compute_forces(bool update_shear, const Scan* scanned = nullptr,
+                             bool kick_after = false);
 
   Particles p_;
   std::vector<Wall> walls_;
@@ -173,6 +178,11 @@ private:
   std::vector<ContactStats> chunk_stats_, range_stats_;
   mutable std::vector<double> block_sums_;                      // kinetic_energy()
   mutable std::vector<std::vector<std::uint32_t>> range_lists_; // below()
+  // Bumped by every step and every change of the positions: below()'s list from the last step
+  // holds while it is unchanged.
+  std::uint64_t version_ = 0, watched_version_ = ~std::uint64_t(0);
+  double watch_z_ = std::numeric_limits<double>::quiet_NaN();
+  std::vector<std::uint32_t> watched_;
   std::vector<double> chunk_cost_, chunk_prefix_; // the pair chunks: cost at the last step
   std::vector<double> thread_pace_; // seconds per unit of pair cost, by thread (averaged)
   std::vector<std::vector<std::uint64_t>> band_keys_; // candidate keys per band of cell rows
