@@ -187,6 +187,55 @@ void World::scan(std::size_t b, std::size_t e, Scan& out) const {
   if (moved) out.moved.store(true, std::memory_order_relaxed);
 }
 
+void World::sort_keys() {
+  // A counting sort on the lower id, in parallel: each thread counts the keys of a run of
+  // bands; the buckets' offsets follow, bucket by bucket and thread by thread; each thread
+  // scatters its keys, then sorts its share of the buckets by the higher id (insertion: a
+  // bucket holds a few keys). The keys are unique, so the sorted list does not depend on the
+  // threads.
+  const std::size_t ids = index_of_id_.size(), nb = band_keys_.size();
+  std::size_t total = 0;
+  for (const auto& k : band_keys_) total += k.size();
+  keys_.resize(total);
+  const std::size_t threads = total > chunk ? range_count() : 1;
+  sort_count_.assign(threads * (ids + 1), 0);
+  sort_start_.resize(ids + 1);
+#pragma omp parallel num_threads(threads) if (threads > 1)
+  {
+    const std::size_t t = std::size_t(omp_get_thread_num()),
+                      nt = std::size_t(omp_get_num_threads());
+    std::uint32_t* count = sort_count_.data() + t * (ids + 1);
+    const std::size_t b0 = nb * t / nt, b1 = nb * (t + 1) / nt;
+    for (std::size_t b = b0; b < b1; ++b)
+      for (const std::uint64_t k : band_keys_[b]) ++count[k >> 32];
+#pragma omp barrier
+#pragma omp single
+    {
+      std::uint32_t at = 0;
+      for (std::size_t id = 0; id < ids; ++id) {
+        sort_start_[id] = at;
+        for (std::size_t u = 0; u < nt; ++u) {
+          std::uint32_t& c = sort_count_[u * (ids + 1) + id];
+          const std::uint32_t n = c;
+          c = at; // thread u's next slot in bucket id
+          at += n;
+        }
+      }
+      sort_start_[ids] = at;
+    }
+    for (std::size_t b = b0; b < b1; ++b)
+      for (const std::uint64_t k : band_keys_[b]) keys_[count[k >> 32]++] = k;
+#pragma omp barrier
+    const std::size_t i0 = ids * t / nt, i1 = ids * (t + 1) / nt;
+    for (std::size_t id = i0; id < i1; ++id) {
+      const std::size_t begin = sort_start_[id], end = sort_start_[id + 1];
+      for (std::size_t a = begin + 1; a < end; ++a)
+        for (std::size_t c = a; c > begin && keys_[c - 1] > keys_[c]; --c)
+          std::swap(keys_[c - 1], keys_[c]);
+    }
+  }
+}
+
 void World::rebuild_neighbours() {
   grid_.build(p_.x, p_.z, 2.0 * max_radius_ + config_.skin);
   // Candidates by bands of cell rows in parallel, concatenated in band order, then sorted (the
@@ -201,9 +250,7 @@ void World::rebuild_neighbours() {
     grid_.candidate_pairs(p_.x, p_.z, p_.radius, p_.id, config_.skin, band_keys_[std::size_t(b)],
                           b * band, std::min(rows, (b + 1) * band));
   }
-  keys_.clear();
-  for (const auto& k : band_keys_) keys_.insert(keys_.end(), k.begin(), k.end());
-  sort_pair_keys(keys_, index_of_id_.size(), sort_scratch_, sort_count_);
+  sort_keys();
   pairs_.rebuild(keys_, index_of_id_, p_.spatial);
   // Separated pairs keep their shear until here only with keep_until_rebuild; otherwise the
   // contact law, which runs next on the same positions, zeroes them itself.

@@ -110,6 +110,7 @@ public:
 
 private:
   void rebuild_neighbours();
+  void sort_keys();                                  // band_keys_ into keys_, sorted
   void rebuild_wall_lists();                         // the particles within reach of each wall
   std::span<double> tracked_force(std::size_t wall); // wfx_ of a tracked wall, else empty
   // Kick (and drift) the particles [b, e) (SIMD or scalar, as config.simd).
@@ -185,9 +186,8 @@ private:
   std::vector<std::uint32_t> watched_;
   std::vector<double> chunk_cost_, chunk_prefix_; // the pair chunks: cost at the last step
   std::vector<double> thread_pace_; // seconds per unit of pair cost, by thread (averaged)
-  std::vector<std::vector<std::uint64_t>> band_keys_; // candidate keys per band of cell rows
-  std::vector<std::uint64_t> sort_scratch_;
-  std::vector<std::uint32_t> sort_count_;
+  std::vector<std::vector<std::uint64_t>> band_keys_;  // candidate keys per band of cell rows
+  std::vector<std::uint32_t> sort_count_, sort_start_; // sort_keys()
   std::vector<std::size_t> tracked_;
   std::vector<std::vector<double>> wfx_;
   bool force_rebuild_ = false;

@@ -72,23 +72,4 @@ void CellGrid::candidate_pairs(std::span<const double> x, std::span<const double
   }
 }
 
-void sort_pair_keys(std::vector<std::uint64_t>& keys, std::size_t ids,
-                    std::vector<std::uint64_t>& scratch, std::vector<std::uint32_t>& count) {
-  count.assign(ids + 1, 0);
-  for (auto k : keys) ++count[(k >> 32) + 1];
-  for (std::size_t i = 0; i < ids; ++i) count[i + 1] += count[i];
-  scratch.resize(keys.size());
-  for (auto k : keys) scratch[count[k >> 32]++] = k; // count[i] ends at bucket i's end
-  // Buckets now end at count[i]; each begins where the previous one ends.
-  std::size_t begin = 0;
-  for (std::size_t i = 0; i < ids; ++i) {
-    const std::size_t end = count[i];
-    for (std::size_t a = begin + 1; a < end; ++a)
-      for (std::size_t b = a; b > begin && scratch[b - 1] > scratch[b]; --b)
-        std::swap(scratch[b - 1], scratch[b]);
-    begin = end;
-  }
-  keys.swap(scratch);
-}
-
 } // namespace silo

@@ -39,11 +39,6 @@ private:
   std::vector<std::uint32_t> cell_of_;
 };
 
-// Sorts unique pair keys (lo << 32 | hi, lo < hi < ids) by a counting sort on lo and an
-// insertion sort of the few keys sharing it: the order of std::sort, in linear time.
-void sort_pair_keys(std::vector<std::uint64_t>& keys, std::size_t ids,
-                    std::vector<std::uint64_t>& scratch, std::vector<std::uint32_t>& count);
-
 inline std::uint64_t pair_key(std::uint32_t id_a, std::uint32_t id_b) {
   return id_a < id_b ? (std::uint64_t(id_a) << 32) | id_b : (std::uint64_t(id_b) << 32) | id_a;
 }
