@@ -238,7 +238,7 @@ void World::sort_keys() {
 
 void World::rebuild_neighbours() {
   grid_.build(p_.x, p_.z, 2.0 * max_radius_ + config_.skin);
-  // Candidates by bands of cell rows in parallel, concatenated in band order, then sorted (the
+  // Candidates by bands of cell rows in parallel, then sorted together (sort_keys(); the
   // sorted list does not depend on how the rows were split).
   const std::int64_t rows = grid_.rows(), band = 16;
   const std::int64_t bands = (rows + band - 1) / band;
