@@ -161,6 +161,11 @@ std::vector<std::uint8_t> World::touching() const {
   return t;
 }
 
+bool World::list_stale() const {
+  return config_.rebuild_every_step || force_rebuild_ || x_built_.size() != p_.size() ||
+         wall_near_.size() != walls_.size();
+}
+
 bool World::finite(std::size_t i) const {
   return std::isfinite(p_.x[i]) && std::isfinite(p_.z[i]) && std::isfinite(p_.vx[i]) &&
          std::isfinite(p_.vz[i]) && std::isfinite(p_.w[i]) &&
@@ -170,8 +175,7 @@ bool World::finite(std::size_t i) const {
 
 void World::scan(std::size_t b, std::size_t e, Scan& out) const {
   // The displacement test only where the list may still hold (else a rebuild is due anyway).
-  const bool test_moved = !(config_.rebuild_every_step || force_rebuild_ ||
-                            x_built_.size() != p_.size() || wall_near_.size() != walls_.size());
+  const bool test_moved = !list_stale();
   const double half = 0.5 * config_.skin;
   const double limit = half * half;
   bool bad = false, moved = false;
@@ -303,9 +307,7 @@ StepFailure World::compute_forces(bool update_shear, const Scan* scanned, bool k
                   p_.id[i], (unsigned long long)step_);
     return {true, buf};
   }
-  if (config_.rebuild_every_step || force_rebuild_ || x_built_.size() != p_.size() ||
-      wall_near_.size() != walls_.size() || scanned->moved.load())
-    rebuild_neighbours();
+  if (list_stale() || scanned->moved.load()) rebuild_neighbours();
   // Pairs first, then the walls in scene order: the order LIGGGHTS sums them in. The pairs in
   // two passes that threads share without changing a bit: the contact law on fixed chunks of
   // the list, each pair writing its own results, then every particle sums its pairs' results
@@ -438,29 +440,14 @@ StepFailure World::setup_forces() {
   return compute_forces(false);
 }
 
-namespace {
-// The particles [b, e) of a state: what a thread integrates.
-ParticleState slice(const ParticleState& s, std::size_t b, std::size_t e) {
-  const std::size_t n = e - b;
-  auto part = [&](auto sp) { return sp.empty() ? sp : sp.subspan(b, n); }; // empty: planar
-  return {part(s.x),    part(s.z), part(s.vx), part(s.vz), part(s.w), part(s.radius),
-          part(s.mass), part(s.y), part(s.vy), part(s.wx), part(s.wz)};
-}
-ParticleForces slice(const ParticleForces& f, std::size_t b, std::size_t e) {
-  const std::size_t n = e - b;
-  auto part = [&](std::span<double> sp) { return sp.empty() ? sp : sp.subspan(b, n); };
-  return {part(f.fx), part(f.fz), part(f.t), part(f.fy), part(f.tx), part(f.tz)};
-}
-} // namespace
-
 void World::advance(const ParticleState& s, const ParticleForces& f, std::size_t b, std::size_t e,
                     bool drift_too) {
   if (config_.simd) {
-    integrate_simd(slice(s, b, e), slice(f, b, e), config_.gravity, config_.dt, true, drift_too);
+    integrate_simd(s.sub(b, e), f.sub(b, e), config_.gravity, config_.dt, drift_too);
     return;
   }
-  kick(slice(s, b, e), slice(f, b, e), config_.gravity, config_.dt);
-  if (drift_too) drift(slice(s, b, e), config_.dt);
+  kick(s.sub(b, e), f.sub(b, e), config_.gravity, config_.dt);
+  if (drift_too) drift(s.sub(b, e), config_.dt);
 }
 
 StepFailure World::step() {

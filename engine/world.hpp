@@ -156,6 +156,8 @@ private:
     std::atomic<bool> bad{false}, moved{false};
   };
   bool finite(std::size_t i) const;
+  // A rebuild is due whatever the particles moved (asked for, or the lists do not fit).
+  bool list_stale() const;
   void scan(std::size_t begin, std::size_t end, Scan& out) const;
   // kick_after: the step's last kick in the same pass (step() only).
   StepFailure compute_forces(bool update_shear, const Scan* scanned = nullptr,

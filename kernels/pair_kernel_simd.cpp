@@ -84,10 +84,8 @@ ContactStats wall_forces_simd(const ContactLaw& law, const Wall& wall, const Par
   return stats;
 }
 
-void integrate_simd(const ParticleState& p, const ParticleForces& f, Vec2 gravity, double dt,
-                    bool kick_too, bool drift_too) {
-  static auto kernel = xsimd::dispatch<Archs>(IntegrateKernel{});
-  const std::size_t n = p.x.size(), full = n - n % simd_width();
+IntegrateArgs integrate_args(const ParticleState& p, const ParticleForces& f, Vec2 gravity,
+                             double dt, bool drift_too) {
   IntegrateArgs a{};
   a.x = p.x.data(), a.z = p.z.data(), a.vx = p.vx.data(), a.vz = p.vz.data(), a.w = p.w.data();
   a.radius = p.radius.data(), a.mass = p.mass.data();
@@ -96,17 +94,21 @@ void integrate_simd(const ParticleState& p, const ParticleForces& f, Vec2 gravit
     a.y = p.y.data(), a.vy = p.vy.data(), a.wx = p.wx.data(), a.wz = p.wz.data();
     a.fy = f.fy.data(), a.tx = f.tx.data(), a.tz = f.tz.data();
   }
-  a.count = full, a.gx = gravity.x, a.gz = gravity.z, a.dt = dt;
-  a.kick = kick_too, a.drift = drift_too;
+  a.count = p.x.size(), a.gx = gravity.x, a.gz = gravity.z, a.dt = dt, a.drift = drift_too;
+  return a;
+}
+
+void integrate_simd(const ParticleState& p, const ParticleForces& f, Vec2 gravity, double dt,
+                    bool drift_too) {
+  static auto kernel = xsimd::dispatch<Archs>(IntegrateKernel{});
+  const std::size_t n = p.x.size(), full = n - n % simd_width();
+  IntegrateArgs a = integrate_args(p, f, gravity, dt, drift_too);
+  a.count = full;
   if (full) kernel(a);
   if (full == n) return;
   // The last particles by the scalar loops.
-  auto part = [&](auto sp) { return sp.empty() ? sp : sp.subspan(full); };
-  const ParticleState ps{part(p.x),    part(p.z), part(p.vx), part(p.vz), part(p.w), part(p.radius),
-                         part(p.mass), part(p.y), part(p.vy), part(p.wx), part(p.wz)};
-  const ParticleForces fs{part(f.fx), part(f.fz), part(f.t), part(f.fy), part(f.tx), part(f.tz)};
-  if (kick_too) kick(ps, fs, gravity, dt);
-  if (drift_too) drift(ps, dt);
+  kick(p.sub(full, n), f.sub(full, n), gravity, dt);
+  if (drift_too) drift(p.sub(full, n), dt);
 }
 
 std::string simd_arch() {

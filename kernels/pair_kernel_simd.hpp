@@ -47,8 +47,8 @@ struct FaceBatchArgs {
   bool update_shear;
 };
 
-// kick() and drift() on the particles 0 .. count (a batch multiple), lane by lane the same
-// IEEE operations as the scalar loops, bit for bit.
+// kick() and (when drift) drift() on the particles 0 .. count (a batch multiple), lane by lane
+// the same IEEE operations as the scalar loops, bit for bit.
 struct IntegrateArgs {
   double *x, *z, *vx, *vz, *w;
   const double *radius, *mass;
@@ -57,8 +57,13 @@ struct IntegrateArgs {
   const double *fy = nullptr, *tx = nullptr, *tz = nullptr;
   std::size_t count;
   double gx, gz, dt;
-  bool kick, drift; // the kick, then the drift, as asked
+  bool drift; // after the kick
 };
+
+// The arguments for all of p and f (count: every particle; a kernel call needs a batch
+// multiple).
+IntegrateArgs integrate_args(const ParticleState& p, const ParticleForces& f, Vec2 gravity,
+                             double dt, bool drift);
 
 struct IntegrateKernel {
   template <class Arch> void operator()(Arch, const IntegrateArgs& a) const;
@@ -104,10 +109,10 @@ ContactStats wall_forces_simd(const ContactLaw& law, const Wall& wall, const Par
                               const ParticleForces& f, double dt, bool update_shear,
                               std::span<double> out_fx = {}, std::span<double> out_fz = {});
 
-// kick() (when kick) then drift() (when drift) on the best instruction set (the last
-// particles that do not fill a batch by the scalar loops).
+// kick() then (when drift) drift() on the best instruction set (the last particles that do
+// not fill a batch by the scalar loops).
 void integrate_simd(const ParticleState& p, const ParticleForces& f, Vec2 gravity, double dt,
-                    bool kick, bool drift);
+                    bool drift);
 
 // The batch width of each instruction set, in doubles.
 std::size_t simd_width();

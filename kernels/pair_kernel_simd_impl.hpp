@@ -140,24 +140,20 @@ template <class Arch> void IntegrateKernel::operator()(Arch, const IntegrateArgs
   const B bdtf(dtf), brot(dtf_rotate), bgx(a.gx), bgz(a.gz), bdt(a.dt);
   const bool spatial = a.y != nullptr;
   for (std::size_t i = 0; i < a.count; i += W) {
-    if (a.kick) {
-      const B m = B::load_unaligned(a.mass + i), r = B::load_unaligned(a.radius + i);
-      const B fx = B::load_unaligned(a.fx + i) + m * bgx;
-      const B fz = B::load_unaligned(a.fz + i) + m * bgz;
-      const B dtfm = bdtf / m;
-      (B::load_unaligned(a.vx + i) + dtfm * fx).store_unaligned(a.vx + i);
-      (B::load_unaligned(a.vz + i) + dtfm * fz).store_unaligned(a.vz + i);
-      const B dti_rotate = brot / (r * r * m);
-      (B::load_unaligned(a.w + i) + dti_rotate * B::load_unaligned(a.t + i))
-          .store_unaligned(a.w + i);
-      if (spatial) {
-        (B::load_unaligned(a.vy + i) + dtfm * B::load_unaligned(a.fy + i))
-            .store_unaligned(a.vy + i);
-        (B::load_unaligned(a.wx + i) + dti_rotate * B::load_unaligned(a.tx + i))
-            .store_unaligned(a.wx + i);
-        (B::load_unaligned(a.wz + i) + dti_rotate * B::load_unaligned(a.tz + i))
-            .store_unaligned(a.wz + i);
-      }
+    const B m = B::load_unaligned(a.mass + i), r = B::load_unaligned(a.radius + i);
+    const B fx = B::load_unaligned(a.fx + i) + m * bgx;
+    const B fz = B::load_unaligned(a.fz + i) + m * bgz;
+    const B dtfm = bdtf / m;
+    (B::load_unaligned(a.vx + i) + dtfm * fx).store_unaligned(a.vx + i);
+    (B::load_unaligned(a.vz + i) + dtfm * fz).store_unaligned(a.vz + i);
+    const B dti_rotate = brot / (r * r * m);
+    (B::load_unaligned(a.w + i) + dti_rotate * B::load_unaligned(a.t + i)).store_unaligned(a.w + i);
+    if (spatial) {
+      (B::load_unaligned(a.vy + i) + dtfm * B::load_unaligned(a.fy + i)).store_unaligned(a.vy + i);
+      (B::load_unaligned(a.wx + i) + dti_rotate * B::load_unaligned(a.tx + i))
+          .store_unaligned(a.wx + i);
+      (B::load_unaligned(a.wz + i) + dti_rotate * B::load_unaligned(a.tz + i))
+          .store_unaligned(a.wz + i);
     }
     if (a.drift) {
       (B::load_unaligned(a.x + i) + bdt * B::load_unaligned(a.vx + i)).store_unaligned(a.x + i);

@@ -16,11 +16,20 @@ struct ParticleState {
   std::span<const double> radius, mass;
   std::span<double> y = {}, vy = {}, wx = {}, wz = {}; // quasi-2D only
   bool spatial() const { return !y.empty(); }
+  ParticleState sub(std::size_t b, std::size_t e) const { // the particles [b, e)
+    auto part = [&](auto sp) { return sp.empty() ? sp : sp.subspan(b, e - b); };
+    return {part(x),    part(z), part(vx), part(vz), part(w), part(radius),
+            part(mass), part(y), part(vy), part(wx), part(wz)};
+  }
 };
 
 struct ParticleForces {
   std::span<double> fx, fz, t; // contact force (N) and torque about y (N m), gravity excluded
-  std::span<double> fy = {}, tx = {}, tz = {}; // quasi-2D only
+  std::span<double> fy = {}, tx = {}, tz = {};             // quasi-2D only
+  ParticleForces sub(std::size_t b, std::size_t e) const { // the particles [b, e)
+    auto part = [&](std::span<double> sp) { return sp.empty() ? sp : sp.subspan(b, e - b); };
+    return {part(fx), part(fz), part(t), part(fy), part(tx), part(tz)};
+  }
 };
 
 // Candidate pairs (memory indices) with their shear history; a pair whose spheres do not

@@ -375,34 +375,18 @@ TEST_CASE("SIMD integration equals the scalar kick and drift bit for bit", "[ker
           const std::size_t width = Arch::alignment() / sizeof(double);
           check(name, [&](const ParticleState& s, const ParticleForces& f) {
             const std::size_t full = n - n % width;
-            IntegrateArgs args{};
-            args.x = s.x.data(), args.z = s.z.data(), args.vx = s.vx.data();
-            args.vz = s.vz.data(), args.w = s.w.data(), args.radius = s.radius.data();
-            args.mass = s.mass.data(), args.fx = f.fx.data(), args.fz = f.fz.data();
-            args.t = f.t.data();
-            if (spatial) {
-              args.y = s.y.data(), args.vy = s.vy.data(), args.wx = s.wx.data();
-              args.wz = s.wz.data(), args.fy = f.fy.data(), args.tx = f.tx.data();
-              args.tz = f.tz.data();
-            }
-            args.count = full, args.gx = gravity.x, args.gz = gravity.z, args.dt = dt;
-            args.kick = true, args.drift = drift_too;
+            IntegrateArgs args = integrate_args(s, f, gravity, dt, drift_too);
+            args.count = full;
             IntegrateKernel{}(Arch{}, args);
-            auto tail = [&](auto sp) { return sp.empty() ? sp : sp.subspan(full); };
-            const ParticleState ts{tail(s.x),  tail(s.z),      tail(s.vx),   tail(s.vz),
-                                   tail(s.w),  tail(s.radius), tail(s.mass), tail(s.y),
-                                   tail(s.vy), tail(s.wx),     tail(s.wz)};
-            const ParticleForces tf{tail(f.fx), tail(f.fz), tail(f.t),
-                                    tail(f.fy), tail(f.tx), tail(f.tz)};
-            kick(ts, tf, gravity, dt);
-            if (drift_too) drift(ts, dt);
+            kick(s.sub(full, n), f.sub(full, n), gravity, dt); // the tail, as integrate_simd
+            if (drift_too) drift(s.sub(full, n), dt);
           });
         };
         arch(xsimd::sse2{}, "sse2");
         if (avail.avx2) arch(xsimd::avx2{}, "avx2");
         if (avail.avx512f) arch(xsimd::avx512f{}, "avx512f");
         check("dispatched", [&](const ParticleState& s, const ParticleForces& f) {
-          integrate_simd(s, f, gravity, dt, true, drift_too);
+          integrate_simd(s, f, gravity, dt, drift_too);
         });
       }
     }
