@@ -58,7 +58,6 @@ def main():
         clogs = s["clogs"]
         sizes = [c["avalanche_size"] for c in clogs]
         delays = [c["detection_time"] - c["time"] for c in clogs]
-        # The time flowing: from the opening (or the flow resuming) to each onset.
         m_size, e_size = mean_err(sizes)
         m_delay, e_delay = mean_err(delays)
         results[model] = dict(
@@ -68,7 +67,7 @@ def main():
             avalanche_median=statistics.median(sizes) if sizes else math.nan,
             detection_delay_mean_s=m_delay, detection_delay_stderr_s=e_delay,
             layers=[c["layers_removed"] for c in clogs], sizes=sizes,
-            onsets=[c["time"] for c in clogs],
+            onsets=[c["time"] for c in clogs], detection_delays_s=delays,
             wall_seconds=s["wall_seconds"])
         r = results[model]
         print(f"{model}: D = {a.outlet:g} d, {a.seconds:g} s simulated, {r['exits']} exits, "
