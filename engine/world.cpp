@@ -173,22 +173,21 @@ bool World::finite(std::size_t i) const {
                           std::isfinite(p_.wx[i]) && std::isfinite(p_.wz[i])));
 }
 
-void World::scan(std::size_t b, std::size_t e, Scan& out) const {
+Anchors World::anchors() const {
   // The displacement test only where the list may still hold (else a rebuild is due anyway).
-  const bool test_moved = !list_stale();
+  if (list_stale()) return {};
   const double half = 0.5 * config_.skin;
-  const double limit = half * half;
-  bool bad = false, moved = false;
-  for (std::size_t i = b; i < e; ++i) {
-    bad = bad || !finite(i);
-    if (test_moved) {
-      const double dx = p_.x[i] - x_built_[i], dz = p_.z[i] - z_built_[i];
-      const double dy = p_.spatial ? p_.y[i] - y_built_[i] : 0.0;
-      moved = moved || !(dx * dx + dz * dz + dy * dy <= limit); // also true for NaN
-    }
-  }
-  if (bad) out.bad.store(true, std::memory_order_relaxed);
-  if (moved) out.moved.store(true, std::memory_order_relaxed);
+  return {x_built_, z_built_,
+          p_.spatial ? std::span<const double>(y_built_) : std::span<const double>{}, half * half};
+}
+
+void World::scan(std::size_t b, std::size_t e, Scan& out) {
+  record(scan_state(p_.state().sub(b, e), anchors().sub(b, e)), out);
+}
+
+void World::record(const StateScan& s, Scan& out) {
+  if (s.bad) out.bad.store(true, std::memory_order_relaxed);
+  if (s.moved) out.moved.store(true, std::memory_order_relaxed);
 }
 
 void World::sort_keys() {
@@ -456,7 +455,14 @@ StepFailure World::step() {
   const auto s = p_.state();
   const auto f = p_.forces();
   Scan scanned;
+  const Anchors at = anchors();
   for_ranges(p_.size(), [&](std::size_t b, std::size_t e) {
+    if (config_.simd) {
+      record(
+          integrate_simd(s.sub(b, e), f.sub(b, e), config_.gravity, config_.dt, true, at.sub(b, e)),
+          scanned);
+      return;
+    }
     advance(s, f, b, e, true);
     scan(b, e, scanned);
   });

@@ -13,6 +13,7 @@
 #include "cell_grid.hpp"
 #include "contact_kernels.hpp"
 #include "contact_list.hpp"
+#include "integrate.hpp"
 #include "material.hpp"
 #include "particles.hpp"
 #include "stability.hpp"
@@ -158,7 +159,11 @@ private:
   bool finite(std::size_t i) const;
   // A rebuild is due whatever the particles moved (asked for, or the lists do not fit).
   bool list_stale() const;
-  void scan(std::size_t begin, std::size_t end, Scan& out) const;
+  // scan_state() of the particles [begin, end) against the anchors (none while the lists are
+  // stale), recorded in out.
+  void scan(std::size_t begin, std::size_t end, Scan& out);
+  Anchors anchors() const;
+  static void record(const StateScan& s, Scan& out);
   // kick_after: the step's last kick in the same pass (step() only).
   StepFailure compute_forces(bool update_shear, const Scan* scanned = nullptr,
                              bool kick_after = false);

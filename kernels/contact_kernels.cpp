@@ -75,9 +75,9 @@ inline void add(const ParticleForces& f, std::size_t i, VecT<S> force, SpinT<S> 
 }
 template <bool S> inline SlotT<S> slot(VecT<S> force, SpinT<S> torque) {
   if constexpr (S)
-    return {force.x, force.y, force.z, torque.x, torque.y, torque.z, 1};
+    return {force.x, force.y, force.z, torque.x, torque.y, torque.z};
   else
-    return {force.x, force.z, torque, 1};
+    return {force.x, force.z, torque};
 }
 template <bool S> inline std::span<SlotT<S>> slots(const PairResults& r) {
   if constexpr (S)
@@ -158,7 +158,7 @@ ContactStats pair_results_t(const ContactLaw& law, const ParticleState& p, PairL
     SlotT<S>& sj = sl[out.slot_of[2 * k + 1]];
     const PairEval<S> e = evaluate_pair<S>(law, p, list, k, dt, update_shear);
     if (!e.touching) {
-      si.touching = sj.touching = 0;
+      si = sj = SlotT<S>{};
       continue;
     }
     si = slot<S>(e.force, e.ti);
@@ -264,7 +264,6 @@ void accumulate_pairs(std::span<const std::uint32_t> start, std::span<const Pair
     double fx = 0.0, fz = 0.0, t = 0.0;
     for (std::uint32_t s = start[q]; s < start[q + 1]; ++s) {
       const PairSlot& e = slots[s];
-      if (!e.touching) continue;
       fx += e.fx, fz += e.fz, t += e.t;
     }
     f.fx[q] = fx, f.fz[q] = fz, f.t[q] = t;
@@ -277,7 +276,6 @@ void accumulate_pairs(std::span<const std::uint32_t> start, std::span<const Pair
     double fx = 0.0, fy = 0.0, fz = 0.0, tx = 0.0, t = 0.0, tz = 0.0;
     for (std::uint32_t s = start[q]; s < start[q + 1]; ++s) {
       const PairSlot3& e = slots[s];
-      if (!e.touching) continue;
       fx += e.fx, fy += e.fy, fz += e.fz, tx += e.tx, t += e.t, tz += e.tz;
     }
     f.fx[q] = fx, f.fy[q] = fy, f.fz[q] = fz, f.tx[q] = tx, f.t[q] = t, f.tz[q] = tz;

@@ -20,14 +20,13 @@ ContactStats pair_forces(const ContactLaw& law, const ParticleState& p, PairList
 // The contact law on the pairs [begin, end) of the list, without adding the forces: each
 // side of each pair goes to its slot, where its particle's sum will read it (the two-pass form
 // that threads share: the pairs in parallel, then every particle sums its slots in list order,
-// accumulate_pairs). Shear as pair_forces().
+// accumulate_pairs). Shear as pair_forces(). A pair apart writes zeros: a sum that starts at
+// +0 is never -0, so adding +0 leaves it unchanged, bit for bit, and the sums need no test.
 struct PairSlot {
-  double fx, fz, t;       // the force and torque on this side's particle
-  std::uint32_t touching; // 0: the pair is apart, the slot adds nothing
+  double fx, fz, t; // the force and torque on this side's particle
 };
 struct PairSlot3 { // the quasi-2D model's (t: the y torque, as in PairSlot)
   double fx, fy, fz, tx, t, tz;
-  std::uint32_t touching;
 };
 // The model's slots: slots (planar) or slots3 (quasi-2D, ParticleState::spatial()).
 struct PairResults {

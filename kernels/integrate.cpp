@@ -1,5 +1,7 @@
 #include "integrate.hpp"
 
+#include <cmath>
+
 namespace silo {
 
 namespace {
@@ -51,6 +53,26 @@ void drift(const ParticleState& p, double dt) {
     p.x[i] += dt * p.vx[i];
     p.z[i] += dt * p.vz[i];
   }
+}
+
+StateScan scan_state(const ParticleState& p, const Anchors& anchors) {
+  using std::isfinite;
+  StateScan out;
+  const std::size_t n = p.x.size();
+  const bool spatial = p.spatial(), test_moved = !anchors.x.empty();
+  for (std::size_t i = 0; i < n; ++i) {
+    const bool finite = isfinite(p.x[i]) && isfinite(p.z[i]) && isfinite(p.vx[i]) &&
+                        isfinite(p.vz[i]) && isfinite(p.w[i]) &&
+                        (!spatial || (isfinite(p.y[i]) && isfinite(p.vy[i]) && isfinite(p.wx[i]) &&
+                                      isfinite(p.wz[i])));
+    out.bad = out.bad || !finite;
+    if (test_moved) {
+      const double dx = p.x[i] - anchors.x[i], dz = p.z[i] - anchors.z[i];
+      const double dy = spatial ? p.y[i] - anchors.y[i] : 0.0;
+      out.moved = out.moved || !(dx * dx + dz * dz + dy * dy <= anchors.limit);
+    }
+  }
+  return out;
 }
 
 } // namespace silo

@@ -15,4 +15,23 @@ void kick(const ParticleState& p, const ParticleForces& f, Vec2 gravity, double 
 // Full-step drift of the positions.
 void drift(const ParticleState& p, double dt);
 
+// The check a force evaluation starts with: whether a value of the state is not finite, and
+// whether a particle lies farther than sqrt(limit) from its anchor (where the neighbour lists
+// were built; NaN counts as far). Without anchors (x empty) only the first.
+struct Anchors {
+  std::span<const double> x, z, y = {}; // y: quasi-2D only
+  double limit = 0.0;                   // squared distance (m^2)
+  Anchors sub(std::size_t b, std::size_t e) const {
+    auto part = [&](auto sp) { return sp.empty() ? sp : sp.subspan(b, e - b); };
+    return {part(x), part(z), part(y), limit};
+  }
+};
+struct StateScan {
+  bool bad = false, moved = false;
+};
+inline void merge(StateScan& a, const StateScan& b) {
+  a.bad = a.bad || b.bad, a.moved = a.moved || b.moved;
+}
+StateScan scan_state(const ParticleState& p, const Anchors& anchors);
+
 } // namespace silo

@@ -85,7 +85,7 @@ ContactStats wall_forces_simd(const ContactLaw& law, const Wall& wall, const Par
 }
 
 IntegrateArgs integrate_args(const ParticleState& p, const ParticleForces& f, Vec2 gravity,
-                             double dt, bool drift_too) {
+                             double dt, bool drift_too, const Anchors& anchors) {
   IntegrateArgs a{};
   a.x = p.x.data(), a.z = p.z.data(), a.vx = p.vx.data(), a.vz = p.vz.data(), a.w = p.w.data();
   a.radius = p.radius.data(), a.mass = p.mass.data();
@@ -95,20 +95,27 @@ IntegrateArgs integrate_args(const ParticleState& p, const ParticleForces& f, Ve
     a.fy = f.fy.data(), a.tx = f.tx.data(), a.tz = f.tz.data();
   }
   a.count = p.x.size(), a.gx = gravity.x, a.gz = gravity.z, a.dt = dt, a.drift = drift_too;
+  if (!anchors.x.empty()) {
+    a.x_ref = anchors.x.data(), a.z_ref = anchors.z.data(), a.limit = anchors.limit;
+    if (p.spatial()) a.y_ref = anchors.y.data();
+  }
   return a;
 }
 
-void integrate_simd(const ParticleState& p, const ParticleForces& f, Vec2 gravity, double dt,
-                    bool drift_too) {
+StateScan integrate_simd(const ParticleState& p, const ParticleForces& f, Vec2 gravity, double dt,
+                         bool drift_too, const Anchors& anchors) {
   static auto kernel = xsimd::dispatch<Archs>(IntegrateKernel{});
   const std::size_t n = p.x.size(), full = n - n % simd_width();
-  IntegrateArgs a = integrate_args(p, f, gravity, dt, drift_too);
+  IntegrateArgs a = integrate_args(p, f, gravity, dt, drift_too, anchors);
   a.count = full;
-  if (full) kernel(a);
-  if (full == n) return;
+  StateScan out = full ? kernel(a) : StateScan{};
+  if (full == n) return out;
   // The last particles by the scalar loops.
   kick(p.sub(full, n), f.sub(full, n), gravity, dt);
-  if (drift_too) drift(p.sub(full, n), dt);
+  if (!drift_too) return out;
+  drift(p.sub(full, n), dt);
+  merge(out, scan_state(p.sub(full, n), anchors.sub(full, n)));
+  return out;
 }
 
 std::string simd_arch() {

@@ -11,6 +11,7 @@
 #include <xsimd/xsimd.hpp>
 
 #include "contact_kernels.hpp"
+#include "integrate.hpp"
 
 namespace silo {
 
@@ -48,7 +49,8 @@ struct FaceBatchArgs {
 };
 
 // kick() and (when drift) drift() on the particles 0 .. count (a batch multiple), lane by lane
-// the same IEEE operations as the scalar loops, bit for bit.
+// the same IEEE operations as the scalar loops, bit for bit; with drift, scan_state() of the
+// new state in the same pass (without drift the scan is empty).
 struct IntegrateArgs {
   double *x, *z, *vx, *vz, *w;
   const double *radius, *mass;
@@ -58,15 +60,18 @@ struct IntegrateArgs {
   std::size_t count;
   double gx, gz, dt;
   bool drift; // after the kick
+  // With drift: scan_state() of the new state (x_ref null: no anchors).
+  const double *x_ref = nullptr, *z_ref = nullptr, *y_ref = nullptr;
+  double limit = 0.0;
 };
 
 // The arguments for all of p and f (count: every particle; a kernel call needs a batch
 // multiple).
 IntegrateArgs integrate_args(const ParticleState& p, const ParticleForces& f, Vec2 gravity,
-                             double dt, bool drift);
+                             double dt, bool drift, const Anchors& anchors = {});
 
 struct IntegrateKernel {
-  template <class Arch> void operator()(Arch, const IntegrateArgs& a) const;
+  template <class Arch> StateScan operator()(Arch, const IntegrateArgs& a) const;
 };
 
 struct FaceKernel {
@@ -87,12 +92,12 @@ extern template ContactStats PairKernel::operator()<xsimd::avx2>(xsimd::avx2, co
 extern template ContactStats PairKernel::operator()<xsimd::sse2>(xsimd::sse2, const ContactLaw&,
                                                                  const PairBatchArgs&) const;
 
-extern template void IntegrateKernel::operator()<xsimd::avx512f>(xsimd::avx512f,
-                                                                 const IntegrateArgs&) const;
-extern template void IntegrateKernel::operator()<xsimd::avx2>(xsimd::avx2,
-                                                              const IntegrateArgs&) const;
-extern template void IntegrateKernel::operator()<xsimd::sse2>(xsimd::sse2,
-                                                              const IntegrateArgs&) const;
+extern template StateScan IntegrateKernel::operator()<xsimd::avx512f>(xsimd::avx512f,
+                                                                      const IntegrateArgs&) const;
+extern template StateScan IntegrateKernel::operator()<xsimd::avx2>(xsimd::avx2,
+                                                                   const IntegrateArgs&) const;
+extern template StateScan IntegrateKernel::operator()<xsimd::sse2>(xsimd::sse2,
+                                                                   const IntegrateArgs&) const;
 
 extern template ContactStats FaceKernel::operator()<xsimd::avx512f>(xsimd::avx512f,
                                                                     const ContactLaw&,
@@ -109,10 +114,10 @@ ContactStats wall_forces_simd(const ContactLaw& law, const Wall& wall, const Par
                               const ParticleForces& f, double dt, bool update_shear,
                               std::span<double> out_fx = {}, std::span<double> out_fz = {});
 
-// kick() then (when drift) drift() on the best instruction set (the last particles that do
-// not fill a batch by the scalar loops).
-void integrate_simd(const ParticleState& p, const ParticleForces& f, Vec2 gravity, double dt,
-                    bool drift);
+// kick() then (when drift) drift() and scan_state() on the best instruction set (the last
+// particles that do not fill a batch by the scalar loops). Without drift the scan is empty.
+StateScan integrate_simd(const ParticleState& p, const ParticleForces& f, Vec2 gravity, double dt,
+                         bool drift, const Anchors& anchors = {});
 
 // The batch width of each instruction set, in doubles.
 std::size_t simd_width();

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <limits>
 #include <type_traits>
+#include <utility>
 
 #include "contact_kernels.hpp"
 #include "hertz_mindlin.hpp"
@@ -14,6 +15,24 @@
 namespace silo {
 
 namespace {
+// One field of the particles q[0], .. q[W - 1] as a batch (W scalar loads put together in
+// registers; a hardware gather was 11 % slower on the whole step, and going through an
+// aligned buffer 4 % slower, on the AMD EPYC of docs/speed.md).
+template <class B, std::size_t... L>
+inline B lanes(const double* f, const std::uint32_t* q, std::index_sequence<L...>) {
+  if constexpr (sizeof...(L) == 8) {
+#if defined(__AVX512F__)
+    return _mm512_set_pd(f[q[7]], f[q[6]], f[q[5]], f[q[4]], f[q[3]], f[q[2]], f[q[1]], f[q[0]]);
+#endif
+  } else if constexpr (sizeof...(L) == 4) {
+#if defined(__AVX__)
+    return _mm256_set_pd(f[q[3]], f[q[2]], f[q[1]], f[q[0]]);
+#endif
+  } else {
+    return _mm_set_pd(f[q[1]], f[q[0]]);
+  }
+}
+
 template <class Arch, bool S>
 ContactStats pair_batches(const ContactLaw& law, const PairBatchArgs& a) {
   using B = Batch<Arch>;
@@ -22,12 +41,8 @@ ContactStats pair_batches(const ContactLaw& law, const PairBatchArgs& a) {
   constexpr std::size_t W = B::size;
   constexpr std::size_t Y = S ? W : 1; // the y lanes' storage (unused when planar)
   ContactStats stats;
-  alignas(64) double xi[W], zi[W], vxi[W], vzi[W], wi[W], ri[W], mi[W];
-  alignas(64) double xj[W], zj[W], vxj[W], vzj[W], wj[W], rj[W], mj[W];
-  alignas(64) double yi[Y], vyi[Y], wxi[Y], wzi[Y], yj[Y], vyj[Y], wxj[Y], wzj[Y];
-  alignas(64) double sx[W], sz[W], sy[Y];
-  alignas(64) double osx[W], osz[W], ofx[W], ofz[W], oti[W], otj[W], oratio[W];
-  alignas(64) double osy[Y], ofy[Y], otxi[Y], otzi[Y], otxj[Y], otzj[Y];
+  alignas(64) double ofx[W], ofz[W], oti[W], otj[W], oratio[W];
+  alignas(64) double ofy[Y], otxi[Y], otzi[Y], otxj[Y], otzj[Y];
   alignas(64) bool in[W];
   const bool forget = !law.keep_shear_until_rebuild;
   auto clear = [&](std::size_t k) {
@@ -36,34 +51,22 @@ ContactStats pair_batches(const ContactLaw& law, const PairBatchArgs& a) {
   };
   auto apart = [&](std::size_t k) {
     if constexpr (S) {
-      a.slots3[a.slot_of[2 * k]].touching = 0;
-      a.slots3[a.slot_of[2 * k + 1]].touching = 0;
+      a.slots3[a.slot_of[2 * k]] = {}, a.slots3[a.slot_of[2 * k + 1]] = {};
     } else {
-      a.slots[a.slot_of[2 * k]].touching = 0;
-      a.slots[a.slot_of[2 * k + 1]].touching = 0;
+      a.slots[a.slot_of[2 * k]] = {}, a.slots[a.slot_of[2 * k + 1]] = {};
     }
     if (forget) clear(k);
   };
   for (std::size_t k0 = a.begin; k0 < a.begin + a.pairs; k0 += W) {
-    for (std::size_t l = 0; l < W; ++l) {
-      const std::uint32_t i = a.i[k0 + l], j = a.j[k0 + l];
-      xi[l] = a.x[i], zi[l] = a.z[i], vxi[l] = a.vx[i], vzi[l] = a.vz[i], wi[l] = a.w[i];
-      ri[l] = a.radius[i], mi[l] = a.mass[i];
-      xj[l] = a.x[j], zj[l] = a.z[j], vxj[l] = a.vx[j], vzj[l] = a.vz[j], wj[l] = a.w[j];
-      rj[l] = a.radius[j], mj[l] = a.mass[j];
-      sx[l] = a.sx[k0 + l], sz[l] = a.sz[k0 + l];
-      if constexpr (S) {
-        yi[l] = a.y[i], vyi[l] = a.vy[i], wxi[l] = a.wx[i], wzi[l] = a.wz[i];
-        yj[l] = a.y[j], vyj[l] = a.vy[j], wxj[l] = a.wx[j], wzj[l] = a.wz[j];
-        sy[l] = a.sy[k0 + l];
-      }
-    }
-    const B bri = B::load_aligned(ri), brj = B::load_aligned(rj);
-    const B bmi = B::load_aligned(mi), bmj = B::load_aligned(mj);
+    const std::uint32_t* pi = a.i + k0;
+    const std::uint32_t* pj = a.j + k0;
+    auto gi = [&](const double* f) { return lanes<B>(f, pi, std::make_index_sequence<W>{}); };
+    auto gj = [&](const double* f) { return lanes<B>(f, pj, std::make_index_sequence<W>{}); };
+    const B bri = gi(a.radius), brj = gj(a.radius);
     V d;
-    d.x = B::load_aligned(xi) - B::load_aligned(xj);
-    d.z = B::load_aligned(zi) - B::load_aligned(zj);
-    if constexpr (S) d.y = B::load_aligned(yi) - B::load_aligned(yj);
+    d.x = gi(a.x) - gj(a.x);
+    d.z = gi(a.z) - gj(a.z);
+    if constexpr (S) d.y = gi(a.y) - gj(a.y);
     const B radsum = bri + brj;
     const B d2 = dot(d, d);
     const auto touching = d2 < radsum * radsum; // in_contact(), lane by lane
@@ -72,6 +75,7 @@ ContactStats pair_batches(const ContactLaw& law, const PairBatchArgs& a) {
       for (std::size_t l = 0; l < W; ++l) apart(k0 + l);
       continue;
     }
+    const B bmi = gi(a.mass), bmj = gj(a.mass);
     const B r = xsimd::sqrt(d2);
     const B rinv = B(1.0) / r;
     const B delta = radsum - r;
@@ -79,51 +83,59 @@ ContactStats pair_batches(const ContactLaw& law, const PairBatchArgs& a) {
     const B m_star = bmi * bmj / (bmi + bmj);
     const B ci = bri - 0.5 * delta, cj = brj - 0.5 * delta;
     V v_rel, shear;
-    v_rel.x = B::load_aligned(vxi) - B::load_aligned(vxj);
-    v_rel.z = B::load_aligned(vzi) - B::load_aligned(vzj);
-    shear.x = B::load_aligned(sx), shear.z = B::load_aligned(sz);
+    v_rel.x = gi(a.vx) - gj(a.vx);
+    v_rel.z = gi(a.vz) - gj(a.vz);
+    shear.x = B::load_unaligned(a.sx + k0), shear.z = B::load_unaligned(a.sz + k0);
     Spin w_lever;
     if constexpr (S) {
-      v_rel.y = B::load_aligned(vyi) - B::load_aligned(vyj);
-      shear.y = B::load_aligned(sy);
-      const VecB3<Arch> wvi{B::load_aligned(wxi), B::load_aligned(wi), B::load_aligned(wzi)};
-      const VecB3<Arch> wvj{B::load_aligned(wxj), B::load_aligned(wj), B::load_aligned(wzj)};
+      v_rel.y = gi(a.vy) - gj(a.vy);
+      shear.y = B::load_unaligned(a.sy + k0);
+      const VecB3<Arch> wvi{gi(a.wx), gi(a.w), gi(a.wz)};
+      const VecB3<Arch> wvj{gj(a.wx), gj(a.w), gj(a.wz)};
       w_lever = ci * wvi + cj * wvj;
     } else {
-      w_lever = ci * B::load_aligned(wi) + cj * B::load_aligned(wj);
+      w_lever = ci * gi(a.w) + cj * gj(a.w);
+    }
+    V shear_old;
+    if (forget) {
+      shear_old.x = shear_old.z = B(0.0);
+      if constexpr (S) shear_old.y = B(0.0);
+    } else {
+      shear_old = shear;
     }
     const auto c = hertz_mindlin<V, Spin, B>(law, r_star, m_star, d, rinv, delta, v_rel, w_lever,
                                              shear, a.update_shear, a.dt);
-    c.force.x.store_aligned(ofx);
-    c.force.z.store_aligned(ofz);
-    shear.x.store_aligned(osx);
-    shear.z.store_aligned(osz);
+    // Lanes apart: zero results, and their shear forgotten or kept.
+    const B zero(0.0);
+    auto keep = [&](const B& v) { return xsimd::select(touching, v, zero); };
+    const V shear_out = where(touching, shear, shear_old);
+    shear_out.x.store_unaligned(a.sx + k0);
+    shear_out.z.store_unaligned(a.sz + k0);
+    keep(c.force.x).store_aligned(ofx);
+    keep(c.force.z).store_aligned(ofz);
     if constexpr (S) {
-      c.force.y.store_aligned(ofy);
-      shear.y.store_aligned(osy);
+      shear_out.y.store_unaligned(a.sy + k0);
+      keep(c.force.y).store_aligned(ofy);
       const VecB3<Arch> ti = neg(ci) * c.n_cross_ft, tj = neg(cj) * c.n_cross_ft;
-      ti.x.store_aligned(otxi), ti.y.store_aligned(oti), ti.z.store_aligned(otzi);
-      tj.x.store_aligned(otxj), tj.y.store_aligned(otj), tj.z.store_aligned(otzj);
+      keep(ti.x).store_aligned(otxi), keep(ti.y).store_aligned(oti), keep(ti.z).store_aligned(otzi);
+      keep(tj.x).store_aligned(otxj), keep(tj.y).store_aligned(otj), keep(tj.z).store_aligned(otzj);
     } else {
-      (neg(ci) * c.n_cross_ft).store_aligned(oti);
-      (neg(cj) * c.n_cross_ft).store_aligned(otj);
+      keep(neg(ci) * c.n_cross_ft).store_aligned(oti);
+      keep(neg(cj) * c.n_cross_ft).store_aligned(otj);
     }
     (delta / xsimd::min(bri, brj)).store_aligned(oratio);
     for (std::size_t l = 0; l < W; ++l) {
       const std::size_t k = k0 + l;
-      if (!in[l]) {
-        apart(k);
-        continue;
-      }
-      a.sx[k] = osx[l], a.sz[k] = osz[l];
+      // Every lane writes both slots: a lane apart zeros (-0 on the j side, which a sum
+      // adds as it adds +0: contact_kernels.hpp).
       if constexpr (S) {
-        a.sy[k] = osy[l];
-        a.slots3[a.slot_of[2 * k]] = {ofx[l], ofy[l], ofz[l], otxi[l], oti[l], otzi[l], 1};
-        a.slots3[a.slot_of[2 * k + 1]] = {-ofx[l], -ofy[l], -ofz[l], otxj[l], otj[l], otzj[l], 1};
+        a.slots3[a.slot_of[2 * k]] = {ofx[l], ofy[l], ofz[l], otxi[l], oti[l], otzi[l]};
+        a.slots3[a.slot_of[2 * k + 1]] = {-ofx[l], -ofy[l], -ofz[l], otxj[l], otj[l], otzj[l]};
       } else {
-        a.slots[a.slot_of[2 * k]] = {ofx[l], ofz[l], oti[l], 1};
-        a.slots[a.slot_of[2 * k + 1]] = {-ofx[l], -ofz[l], otj[l], 1};
+        a.slots[a.slot_of[2 * k]] = {ofx[l], ofz[l], oti[l]};
+        a.slots[a.slot_of[2 * k + 1]] = {-ofx[l], -ofz[l], otj[l]};
       }
+      if (!in[l]) continue;
       ++stats.contacts;
       if (!(oratio[l] <= stats.max_overlap_ratio)) stats.max_overlap_ratio = oratio[l];
     }
@@ -132,36 +144,59 @@ ContactStats pair_batches(const ContactLaw& law, const PairBatchArgs& a) {
 }
 } // namespace
 
-template <class Arch> void IntegrateKernel::operator()(Arch, const IntegrateArgs& a) const {
+template <class Arch> StateScan IntegrateKernel::operator()(Arch, const IntegrateArgs& a) const {
   using B = Batch<Arch>;
+  using M = Mask<Arch>;
   constexpr std::size_t W = B::size;
   const double dtf = 0.5 * a.dt;
   const double dtf_rotate = dtf / 0.4; // as kick(): 1 / (2/5), sphere inertia
   const B bdtf(dtf), brot(dtf_rotate), bgx(a.gx), bgz(a.gz), bdt(a.dt);
+  const B largest(std::numeric_limits<double>::max()), limit(a.limit);
   const bool spatial = a.y != nullptr;
+  // scan_state(): |v| <= the largest double fails exactly for infinities and NaN; d^2 <= limit
+  // fails for a particle too far and for NaN.
+  M finite(true), stay(true);
+  auto check = [&](const B& v) { finite = finite && (xsimd::abs(v) <= largest); };
   for (std::size_t i = 0; i < a.count; i += W) {
     const B m = B::load_unaligned(a.mass + i), r = B::load_unaligned(a.radius + i);
     const B fx = B::load_unaligned(a.fx + i) + m * bgx;
     const B fz = B::load_unaligned(a.fz + i) + m * bgz;
     const B dtfm = bdtf / m;
-    (B::load_unaligned(a.vx + i) + dtfm * fx).store_unaligned(a.vx + i);
-    (B::load_unaligned(a.vz + i) + dtfm * fz).store_unaligned(a.vz + i);
+    const B vx = B::load_unaligned(a.vx + i) + dtfm * fx;
+    const B vz = B::load_unaligned(a.vz + i) + dtfm * fz;
+    vx.store_unaligned(a.vx + i), vz.store_unaligned(a.vz + i);
     const B dti_rotate = brot / (r * r * m);
-    (B::load_unaligned(a.w + i) + dti_rotate * B::load_unaligned(a.t + i)).store_unaligned(a.w + i);
+    const B w = B::load_unaligned(a.w + i) + dti_rotate * B::load_unaligned(a.t + i);
+    w.store_unaligned(a.w + i);
+    B vy, wx, wz;
     if (spatial) {
-      (B::load_unaligned(a.vy + i) + dtfm * B::load_unaligned(a.fy + i)).store_unaligned(a.vy + i);
-      (B::load_unaligned(a.wx + i) + dti_rotate * B::load_unaligned(a.tx + i))
-          .store_unaligned(a.wx + i);
-      (B::load_unaligned(a.wz + i) + dti_rotate * B::load_unaligned(a.tz + i))
-          .store_unaligned(a.wz + i);
+      vy = B::load_unaligned(a.vy + i) + dtfm * B::load_unaligned(a.fy + i);
+      wx = B::load_unaligned(a.wx + i) + dti_rotate * B::load_unaligned(a.tx + i);
+      wz = B::load_unaligned(a.wz + i) + dti_rotate * B::load_unaligned(a.tz + i);
+      vy.store_unaligned(a.vy + i), wx.store_unaligned(a.wx + i), wz.store_unaligned(a.wz + i);
     }
-    if (a.drift) {
-      (B::load_unaligned(a.x + i) + bdt * B::load_unaligned(a.vx + i)).store_unaligned(a.x + i);
-      (B::load_unaligned(a.z + i) + bdt * B::load_unaligned(a.vz + i)).store_unaligned(a.z + i);
-      if (spatial)
-        (B::load_unaligned(a.y + i) + bdt * B::load_unaligned(a.vy + i)).store_unaligned(a.y + i);
+    if (!a.drift) continue;
+    const B x = B::load_unaligned(a.x + i) + bdt * vx;
+    const B z = B::load_unaligned(a.z + i) + bdt * vz;
+    x.store_unaligned(a.x + i), z.store_unaligned(a.z + i);
+    check(x), check(z), check(vx), check(vz), check(w);
+    B y;
+    if (spatial) {
+      y = B::load_unaligned(a.y + i) + bdt * vy;
+      y.store_unaligned(a.y + i);
+      check(y), check(vy), check(wx), check(wz);
+    }
+    if (a.x_ref) {
+      const B dx = x - B::load_unaligned(a.x_ref + i), dz = z - B::load_unaligned(a.z_ref + i);
+      B d2 = dx * dx + dz * dz;
+      if (spatial) {
+        const B dy = y - B::load_unaligned(a.y_ref + i);
+        d2 = d2 + dy * dy;
+      }
+      stay = stay && (d2 <= limit);
     }
   }
+  return {!xsimd::all(finite), !xsimd::all(stay)};
 }
 
 template <class Arch>

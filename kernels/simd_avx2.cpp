@@ -2,7 +2,8 @@
 #include "pair_kernel_simd_impl.hpp"
 
 namespace silo {
-template void IntegrateKernel::operator()<xsimd::avx2>(xsimd::avx2, const IntegrateArgs&) const;
+template StateScan IntegrateKernel::operator()<xsimd::avx2>(xsimd::avx2,
+                                                            const IntegrateArgs&) const;
 template ContactStats FaceKernel::operator()<xsimd::avx2>(xsimd::avx2, const ContactLaw&,
                                                           const FaceBatchArgs&) const;
 template ContactStats PairKernel::operator()<xsimd::avx2>(xsimd::avx2, const ContactLaw&,

@@ -2,8 +2,8 @@
 #include "pair_kernel_simd_impl.hpp"
 
 namespace silo {
-template void IntegrateKernel::operator()<xsimd::avx512f>(xsimd::avx512f,
-                                                          const IntegrateArgs&) const;
+template StateScan IntegrateKernel::operator()<xsimd::avx512f>(xsimd::avx512f,
+                                                               const IntegrateArgs&) const;
 template ContactStats FaceKernel::operator()<xsimd::avx512f>(xsimd::avx512f, const ContactLaw&,
                                                              const FaceBatchArgs&) const;
 template ContactStats PairKernel::operator()<xsimd::avx512f>(xsimd::avx512f, const ContactLaw&,

@@ -4,9 +4,11 @@
 // shear and statistics must agree bit for bit.
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -66,7 +68,7 @@ bool same(const std::vector<double>& a, const std::vector<double>& b) {
 template <class LawPass> ContactStats two_pass(Case& c, LawPass law_pass) {
   std::vector<std::uint32_t> start, slot_of;
   pair_incidence(c.i, c.j, c.x.size(), start, slot_of);
-  std::vector<PairSlot> slots(2 * c.i.size(), PairSlot{1.0, 1.0, 1.0, 7}); // stale contents
+  std::vector<PairSlot> slots(2 * c.i.size(), PairSlot{1.0, 1.0, 1.0}); // stale contents
   const PairResults res{slots, slot_of};
   const ParticleState s{c.x, c.z, c.vx, c.vz, c.w, c.r, c.m};
   const PairListView list{c.i, c.j, c.sx, c.sz};
@@ -259,7 +261,7 @@ TEST_CASE("quasi-2D: SIMD pair and face-wall kernels equal the scalar ones bit f
         Case3 c = base;
         std::vector<std::uint32_t> start, slot_of;
         pair_incidence(c.i, c.j, c.x.size(), start, slot_of);
-        std::vector<PairSlot3> slots(2 * c.i.size(), PairSlot3{1, 1, 1, 1, 1, 1, 7});
+        std::vector<PairSlot3> slots(2 * c.i.size(), PairSlot3{1, 1, 1, 1, 1, 1});
         const PairResults res{{}, slot_of, slots};
         const ContactStats sp = pair_pass(c, res);
         accumulate_pairs(start, std::span<const PairSlot3>(slots), c.forces(), 0, c.x.size());
@@ -391,4 +393,93 @@ TEST_CASE("SIMD integration equals the scalar kick and drift bit for bit", "[ker
       }
     }
   CHECK(checked >= 24);
+}
+
+TEST_CASE("SIMD integration scans the drifted state as scan_state does", "[kernels][simd]") {
+  // After the drift the kernel reports a value that is not finite (NaN or an infinity, in any
+  // array, in a full batch or in the scalar tail) and a particle farther than the limit from
+  // its anchor (or at NaN), as scan_state() of the same state does.
+  const auto avail = xsimd::available_architectures();
+  int checked = 0;
+  for (const bool spatial : {false, true}) {
+    const std::size_t n = 37; // full batches and a tail on every width
+    std::mt19937_64 g(77 + spatial);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    std::vector<std::vector<double>> base(17, std::vector<double>(n));
+    for (std::size_t i = 0; i < n; ++i) {
+      for (int q = 0; q < 17; ++q) base[q][i] = 1e-3 * u(g);
+      base[5][i] = 0.5e-3, base[6][i] = sphere_mass(0.5e-3, 2500.0);
+    }
+    // The anchors: the positions a drift will reach, give or take 1e-6 m.
+    std::vector<double> ax(n), ay(n), az(n);
+    for (std::size_t i = 0; i < n; ++i)
+      ax[i] = base[0][i] + 1e-6 * u(g), ay[i] = base[10][i] + 1e-6 * u(g),
+      az[i] = base[1][i] + 1e-6 * u(g);
+    struct Spoil {
+      int array;      // -1: none; else the array given a special value
+      std::size_t at; // the particle
+      double value;   // the value
+      bool far;       // the anchor of particle `at` moved 1 mm away
+    };
+    const double inf = std::numeric_limits<double>::infinity(), nan = std::nan("");
+    std::vector<Spoil> spoils{{-1, 0, 0.0, false}, {-1, 3, 0.0, true},  {-1, 36, 0.0, true},
+                              {0, 5, nan, false},  {1, 35, inf, false}, {2, 9, -inf, false},
+                              {3, 17, nan, false}, {4, 0, inf, false},  {0, 33, 1e308, false}};
+    if (spatial)
+      for (int q : {10, 11, 12, 13}) spoils.push_back({q, std::size_t(q) + 20, nan, false});
+    for (const Spoil& sp : spoils)
+      for (const double limit : {4e-12, 1e-6}) { // (2 um)^2: most stay; (1 mm)^2: all stay
+        auto c = base;
+        if (sp.array >= 0) c[sp.array][sp.at] = sp.value;
+        auto anchor_x = ax;
+        if (sp.far) anchor_x[sp.at] += 1e-3;
+        auto views = [&](std::vector<std::vector<double>>& a) {
+          ParticleState s{a[0], a[1], a[2], a[3], a[4], a[5], a[6]};
+          ParticleForces f{a[7], a[8], a[9]};
+          if (spatial) {
+            s.y = a[10], s.vy = a[11], s.wx = a[12], s.wz = a[13];
+            f.fy = a[14], f.tx = a[15], f.tz = a[16];
+          }
+          return std::pair{s, f};
+        };
+        const Anchors anchors{
+            anchor_x, az, spatial ? std::span<const double>(ay) : std::span<const double>{}, limit};
+        for (const bool with_anchors : {false, true}) {
+          const Anchors at = with_anchors ? anchors : Anchors{};
+          auto ref = c;
+          auto [rs, rf] = views(ref);
+          kick(rs, rf, {0.0, -9.81}, 1e-5);
+          drift(rs, 1e-5);
+          const StateScan want = scan_state(rs, at);
+          auto check = [&](const char* name, StateScan got) {
+            INFO(name << ", spatial " << spatial << ", array " << sp.array << " at " << sp.at
+                      << ", far " << sp.far << ", limit " << limit << ", anchors " << with_anchors);
+            CHECK(got.bad == want.bad);
+            CHECK(got.moved == want.moved);
+            ++checked;
+          };
+          auto arch = [&](auto a, const char* name) {
+            using Arch = decltype(a);
+            const std::size_t width = Arch::alignment() / sizeof(double);
+            auto cc = c;
+            auto [s, f] = views(cc);
+            const std::size_t full = n - n % width;
+            IntegrateArgs args = integrate_args(s, f, {0.0, -9.81}, 1e-5, true, at);
+            args.count = full;
+            StateScan got = IntegrateKernel{}(Arch{}, args);
+            kick(s.sub(full, n), f.sub(full, n), {0.0, -9.81}, 1e-5);
+            drift(s.sub(full, n), 1e-5);
+            merge(got, scan_state(s.sub(full, n), at.sub(full, n)));
+            check(name, got);
+          };
+          arch(xsimd::sse2{}, "sse2");
+          if (avail.avx2) arch(xsimd::avx2{}, "avx2");
+          if (avail.avx512f) arch(xsimd::avx512f{}, "avx512f");
+          auto cc = c;
+          auto [s, f] = views(cc);
+          check("dispatched", integrate_simd(s, f, {0.0, -9.81}, 1e-5, true, at));
+        }
+      }
+  }
+  CHECK(checked >= 100);
 }
