@@ -1,6 +1,7 @@
 #pragma once
 // The definition of PairKernel::operator(), included by the per-instruction-set files. One
 // kernel for both models: S (spatial) adds the quasi-2D model's y components.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -44,6 +45,7 @@ ContactStats pair_batches(const ContactLaw& law, const PairBatchArgs& a) {
   alignas(64) double ofx[W], ofz[W], oti[W], otj[W], oratio[W];
   alignas(64) double ofy[Y], otxi[Y], otzi[Y], otxj[Y], otzj[Y];
   alignas(64) bool in[W];
+  B deepest(0.0);
   const bool forget = !law.keep_shear_until_rebuild;
   auto clear = [&](std::size_t k) {
     a.sx[k] = 0.0, a.sz[k] = 0.0;
@@ -123,7 +125,11 @@ ContactStats pair_batches(const ContactLaw& law, const PairBatchArgs& a) {
       keep(neg(ci) * c.n_cross_ft).store_aligned(oti);
       keep(neg(cj) * c.n_cross_ft).store_aligned(otj);
     }
-    (delta / xsimd::min(bri, brj)).store_aligned(oratio);
+    // The statistics without a branch: the count, and the deepest overlap as a maximum over
+    // the lanes (every ratio of a lane in contact is finite and positive, as the positions
+    // are finite, so the maximum is the scalar code's whatever the order).
+    deepest = xsimd::max(deepest, keep(delta / xsimd::min(bri, brj)));
+    for (std::size_t l = 0; l < W; ++l) stats.contacts += in[l];
     for (std::size_t l = 0; l < W; ++l) {
       const std::size_t k = k0 + l;
       // Every lane writes both slots: a lane apart zeros (-0 on the j side, which a sum
@@ -135,11 +141,11 @@ ContactStats pair_batches(const ContactLaw& law, const PairBatchArgs& a) {
         a.slots[a.slot_of[2 * k]] = {ofx[l], ofz[l], oti[l]};
         a.slots[a.slot_of[2 * k + 1]] = {-ofx[l], -ofz[l], otj[l]};
       }
-      if (!in[l]) continue;
-      ++stats.contacts;
-      if (!(oratio[l] <= stats.max_overlap_ratio)) stats.max_overlap_ratio = oratio[l];
     }
   }
+  deepest.store_aligned(oratio);
+  for (std::size_t l = 0; l < W; ++l)
+    stats.max_overlap_ratio = std::max(stats.max_overlap_ratio, oratio[l]);
   return stats;
 }
 } // namespace
