@@ -475,9 +475,9 @@ void validate(const Scene& s) {
   double rmax = 0.0;
   for (double v : r) rmax = std::max(rmax, v);
   CellGrid grid;
-  grid.build(x, z, 2.0 * rmax);
+  grid.build(x, z, r, id, 2.0 * rmax);
   std::vector<std::uint64_t> keys;
-  grid.candidate_pairs(x, z, r, id, 0.0, keys);
+  grid.candidate_pairs(0.0, keys);
   std::sort(keys.begin(), keys.end());
   for (auto key : keys) {
     const auto i = std::size_t(key >> 32), j = std::size_t(key & 0xffffffffu);

@@ -240,7 +240,7 @@ void World::sort_keys() {
 }
 
 void World::rebuild_neighbours() {
-  grid_.build(p_.x, p_.z, 2.0 * max_radius_ + config_.skin);
+  grid_.build(p_.x, p_.z, p_.radius, p_.id, 2.0 * max_radius_ + config_.skin);
   // Candidates by bands of cell rows in parallel, then sorted together (sort_keys(); the
   // sorted list does not depend on how the rows were split).
   const std::int64_t rows = grid_.rows(), band = 16;
@@ -250,8 +250,8 @@ void World::rebuild_neighbours() {
 #pragma omp parallel for schedule(dynamic) if (bands > 1 && p_.size() > chunk)
   for (std::int64_t b = 0; b < bands; ++b) {
     band_keys_[std::size_t(b)].clear();
-    grid_.candidate_pairs(p_.x, p_.z, p_.radius, p_.id, config_.skin, band_keys_[std::size_t(b)],
-                          b * band, std::min(rows, (b + 1) * band));
+    grid_.candidate_pairs(config_.skin, band_keys_[std::size_t(b)], b * band,
+                          std::min(rows, (b + 1) * band));
   }
   sort_keys();
   pairs_.rebuild(keys_, index_of_id_, p_.spatial);
@@ -603,7 +603,7 @@ void World::clear_shear_history() {
 }
 
 void World::sort_by_cells() {
-  grid_.build(p_.x, p_.z, 2.0 * max_radius_ + config_.skin);
+  grid_.build(p_.x, p_.z, p_.radius, p_.id, 2.0 * max_radius_ + config_.skin);
   std::vector<std::uint32_t> order(grid_.cell_order().begin(), grid_.cell_order().end());
   permute(order);
 }

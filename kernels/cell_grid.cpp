@@ -5,8 +5,9 @@
 
 namespace silo {
 
-void CellGrid::build(std::span<const double> x, std::span<const double> z, double cell_size,
-                     std::size_t max_cells) {
+void CellGrid::build(std::span<const double> x, std::span<const double> z,
+                     std::span<const double> radius, std::span<const std::uint32_t> id,
+                     double cell_size, std::size_t max_cells) {
   const std::size_t n = x.size();
   double xmin = 0.0, xmax = 0.0, zmin = 0.0, zmax = 0.0;
   if (n > 0) {
@@ -35,41 +36,55 @@ void CellGrid::build(std::span<const double> x, std::span<const double> z, doubl
   for (std::size_t c = 0; c < ncells; ++c) start_[c + 1] += start_[c];
   std::vector<std::uint32_t> fill(start_.begin(), start_.end() - 1);
   for (std::size_t i = 0; i < n; ++i) order_[fill[cell_of_[i]]++] = std::uint32_t(i);
+  xs_.resize(n), zs_.resize(n), rs_.resize(n), ids_.resize(n);
+  for (std::size_t a = 0; a < n; ++a) {
+    const std::uint32_t i = order_[a];
+    xs_[a] = x[i], zs_[a] = z[i], rs_[a] = radius[i], ids_[a] = id[i];
+  }
 }
 
-void CellGrid::candidate_pairs(std::span<const double> x, std::span<const double> z,
-                               std::span<const double> radius, std::span<const std::uint32_t> id,
-                               double skin, std::vector<std::uint64_t>& keys) const {
-  candidate_pairs(x, z, radius, id, skin, keys, 0, nz_);
+void CellGrid::candidate_pairs(double skin, std::vector<std::uint64_t>& keys) const {
+  candidate_pairs(skin, keys, 0, nz_);
 }
 
-void CellGrid::candidate_pairs(std::span<const double> x, std::span<const double> z,
-                               std::span<const double> radius, std::span<const std::uint32_t> id,
-                               double skin, std::vector<std::uint64_t>& keys,
+void CellGrid::candidate_pairs(double skin, std::vector<std::uint64_t>& keys,
                                std::int64_t row_begin, std::int64_t row_end) const {
   // Half-shell scan: a cell looks at itself (j after i) and at four of its eight neighbours,
-  // so every pair is found once.
-  static constexpr int shell[4][2] = {{1, 0}, {-1, 1}, {0, 1}, {1, 1}};
+  // (x+1, z), (x-1, z+1), (x, z+1), (x+1, z+1), so every pair is found once. In cell order
+  // these are two runs: the rest of its own cell with the next one, and three cells of the
+  // row above. The keys are written without a branch into room made beforehand.
+  std::size_t used = keys.size();
   for (std::int64_t cz = row_begin; cz < row_end; ++cz) {
     for (std::int64_t cx = 0; cx < nx_; ++cx) {
       const std::size_t c = std::size_t(cz * nx_ + cx);
-      for (std::uint32_t a = start_[c]; a < start_[c + 1]; ++a) {
-        const std::uint32_t i = order_[a];
-        auto test = [&](std::uint32_t j) {
-          const double dx = x[i] - x[j], dz = z[i] - z[j];
-          const double cut = radius[i] + radius[j] + skin;
-          if (dx * dx + dz * dz < cut * cut) keys.push_back(pair_key(id[i], id[j]));
+      const bool right = cx + 1 < nx_, up = cz + 1 < nz_;
+      const std::uint32_t own_end = start_[c + (right ? 2 : 1)];
+      const std::size_t o = c + std::size_t(nx_); // the cell above
+      const std::uint32_t up_begin = up ? start_[o - (cx > 0 ? 1 : 0)] : 0;
+      const std::uint32_t up_end = up ? start_[o + (right ? 2 : 1)] : 0;
+      const std::uint32_t first = start_[c], last = start_[c + 1];
+      if (first == last) continue;
+      const std::size_t most =
+          std::size_t(last - first) * (std::size_t(own_end - first) + (up_end - up_begin));
+      if (keys.size() < used + most) keys.resize(std::max(2 * keys.size(), used + most));
+      std::uint64_t* out = keys.data();
+      for (std::uint32_t a = first; a < last; ++a) {
+        const double xi = xs_[a], zi = zs_[a], ri = rs_[a];
+        const std::uint32_t idi = ids_[a];
+        auto run = [&](std::uint32_t b0, std::uint32_t b1) {
+          for (std::uint32_t b = b0; b < b1; ++b) {
+            const double dx = xi - xs_[b], dz = zi - zs_[b];
+            const double cut = ri + rs_[b] + skin; // R_i + R_j + skin, as before
+            out[used] = pair_key(idi, ids_[b]);
+            used += dx * dx + dz * dz < cut * cut;
+          }
         };
-        for (std::uint32_t b = a + 1; b < start_[c + 1]; ++b) test(order_[b]);
-        for (const auto& s : shell) {
-          const std::int64_t ox = cx + s[0], oz = cz + s[1];
-          if (ox < 0 || ox >= nx_ || oz >= nz_) continue;
-          const std::size_t o = std::size_t(oz * nx_ + ox);
-          for (std::uint32_t b = start_[o]; b < start_[o + 1]; ++b) test(order_[b]);
-        }
+        run(a + 1, own_end);
+        run(up_begin, up_end);
       }
     }
   }
+  keys.resize(used);
 }
 
 } // namespace silo

@@ -10,20 +10,20 @@ namespace silo {
 
 class CellGrid {
 public:
-  // Bins the particles (memory indices) into cells of side >= cell_size. The grid never has
-  // more than max_cells cells: a spread-out (for example exploding) system gets larger cells.
-  void build(std::span<const double> x, std::span<const double> z, double cell_size,
+  // Bins the particles (memory indices) into cells of side >= cell_size, and keeps their
+  // positions, radii and stable ids in cell order for the candidate search. The grid never
+  // has more than max_cells cells: a spread-out (for example exploding) system gets larger
+  // cells.
+  void build(std::span<const double> x, std::span<const double> z, std::span<const double> radius,
+             std::span<const std::uint32_t> id, double cell_size,
              std::size_t max_cells = std::size_t(1) << 22);
 
-  // Appends the pairs whose centre distance is below R_i + R_j + skin, each as the key
-  // (lo << 32) | hi of their stable ids lo < hi. The keys come unsorted.
-  void candidate_pairs(std::span<const double> x, std::span<const double> z,
-                       std::span<const double> radius, std::span<const std::uint32_t> id,
-                       double skin, std::vector<std::uint64_t>& keys) const;
+  // Appends the pairs of the particles binned by build() whose centre distance is below
+  // R_i + R_j + skin, each as the key (lo << 32) | hi of their stable ids lo < hi. The keys
+  // come unsorted.
+  void candidate_pairs(double skin, std::vector<std::uint64_t>& keys) const;
   // The same for the cells of rows [row_begin, row_end) only (threads split the rows).
-  void candidate_pairs(std::span<const double> x, std::span<const double> z,
-                       std::span<const double> radius, std::span<const std::uint32_t> id,
-                       double skin, std::vector<std::uint64_t>& keys, std::int64_t row_begin,
+  void candidate_pairs(double skin, std::vector<std::uint64_t>& keys, std::int64_t row_begin,
                        std::int64_t row_end) const;
   std::int64_t rows() const { return nz_; }
 
@@ -37,6 +37,8 @@ private:
   std::vector<std::uint32_t> start_; // nx*nz + 1 offsets into order_
   std::vector<std::uint32_t> order_;
   std::vector<std::uint32_t> cell_of_;
+  std::vector<double> xs_, zs_, rs_; // in cell order (order_)
+  std::vector<std::uint32_t> ids_;
 };
 
 inline std::uint64_t pair_key(std::uint32_t id_a, std::uint32_t id_b) {
