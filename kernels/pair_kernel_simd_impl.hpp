@@ -211,58 +211,73 @@ ContactStats FaceKernel::operator()(Arch, const ContactLaw& law, const FaceBatch
   using V = VecB3<Arch>;
   constexpr std::size_t W = B::size;
   ContactStats stats;
-  alignas(64) double y[W], vx[W], vy[W], vz[W], wx[W], wy[W], wz[W], r[W], m[W];
-  alignas(64) double sx[W], sy[W], sz[W];
   alignas(64) double osx[W], osy[W], osz[W], ofx[W], ofy[W], ofz[W], otx[W], oty[W], otz[W];
   alignas(64) double oratio[W], odist[W];
   alignas(64) bool in[W];
-  const B face_y(a.face_y), face_ny(a.face_ny);
+  const B face_y(a.face_y), face_ny(a.face_ny), zero(0.0);
+  B deepest(0.0);
   for (std::size_t k0 = 0; k0 < a.count; k0 += W) {
-    for (std::size_t l = 0; l < W; ++l) {
-      const std::uint32_t i = a.near[k0 + l];
-      y[l] = a.y[i], r[l] = a.radius[i];
-    }
-    const B br = B::load_aligned(r);
+    // A run of consecutive particles (the usual case: every particle is near a face) is read
+    // and written with whole batches; any other batch lane by lane.
+    const std::uint32_t* q = a.near + k0;
+    const std::uint32_t i0 = q[0];
+    const bool run = q[W - 1] - i0 == W - 1; // the list is ascending, without repeats
+    auto get = [&](const double* f) {
+      return run ? B::load_unaligned(f + i0) : lanes<B>(f, q, std::make_index_sequence<W>{});
+    };
+    const B br = get(a.radius);
     // wall_contact() of a face: the signed distance along its normal; touching iff below R.
-    const B dist = (B::load_aligned(y) - face_y) * face_ny;
+    const B dist = (get(a.y) - face_y) * face_ny;
     const auto touching = dist < br;
     touching.store_aligned(in);
-    dist.store_aligned(odist);
+    auto apart = [&](std::size_t l) {
+      const std::uint32_t i = q[l];
+      a.sx[i] = 0.0, a.sy[i] = 0.0, a.sz[i] = 0.0;
+      if (a.out_fx) a.out_fx[i] = 0.0;
+      if (a.out_fz) a.out_fz[i] = 0.0;
+    };
     if (!xsimd::any(touching)) {
-      for (std::size_t l = 0; l < W; ++l) {
-        const std::uint32_t i = a.near[k0 + l];
-        a.sx[i] = 0.0, a.sy[i] = 0.0, a.sz[i] = 0.0;
-        if (a.out_fx) a.out_fx[i] = 0.0;
-        if (a.out_fz) a.out_fz[i] = 0.0;
-      }
+      for (std::size_t l = 0; l < W; ++l) apart(l);
       continue;
     }
-    for (std::size_t l = 0; l < W; ++l) {
-      const std::uint32_t i = a.near[k0 + l];
-      vx[l] = a.vx[i], vy[l] = a.vy[i], vz[l] = a.vz[i];
-      wx[l] = a.wx[i], wy[l] = a.w[i], wz[l] = a.wz[i], m[l] = a.mass[i];
-      sx[l] = a.sx[i], sy[l] = a.sy[i], sz[l] = a.sz[i];
-    }
-    const V d{B(0.0), dist * face_ny, B(0.0)};
+    const V d{zero, dist * face_ny, zero};
     const B rinv = B(1.0) / dist;
     const B delta = br - dist;
     const B ci = br - 0.5 * delta;
-    const V v{B::load_aligned(vx), B::load_aligned(vy), B::load_aligned(vz)};
-    const V spin{B::load_aligned(wx), B::load_aligned(wy), B::load_aligned(wz)};
-    V shear{B::load_aligned(sx), B::load_aligned(sy), B::load_aligned(sz)};
-    const auto c = hertz_mindlin<V, V, B>(law, br, B::load_aligned(m), d, rinv, delta, v, ci * spin,
-                                          shear, a.update_shear, a.dt);
-    c.force.x.store_aligned(ofx), c.force.y.store_aligned(ofy), c.force.z.store_aligned(ofz);
+    const V v{get(a.vx), get(a.vy), get(a.vz)};
+    const V spin{get(a.wx), get(a.w), get(a.wz)};
+    V shear{get(a.sx), get(a.sy), get(a.sz)};
+    const auto c = hertz_mindlin<V, V, B>(law, br, get(a.mass), d, rinv, delta, v, ci * spin, shear,
+                                          a.update_shear, a.dt);
     const V torque = neg(ci) * c.n_cross_ft;
+    const B ratio = delta / br;
+    if (run && !xsimd::any(touching && !(dist > zero))) {
+      // Whole batches: a lane apart gets zero shear and adds +0 to its sums, which leaves
+      // them unchanged (a sum that starts at +0 is never -0: contact_kernels.hpp).
+      auto keep = [&](const B& x) { return xsimd::select(touching, x, zero); };
+      auto add = [&](double* f, const B& x) {
+        (B::load_unaligned(f + i0) + keep(x)).store_unaligned(f + i0);
+      };
+      keep(shear.x).store_unaligned(a.sx + i0);
+      keep(shear.y).store_unaligned(a.sy + i0);
+      keep(shear.z).store_unaligned(a.sz + i0);
+      add(a.fx, c.force.x), add(a.fz, c.force.z), add(a.fy, c.force.y);
+      add(a.tx, torque.x), add(a.t, torque.y), add(a.tz, torque.z);
+      if (a.out_fx) keep(c.force.x).store_unaligned(a.out_fx + i0);
+      if (a.out_fz) keep(c.force.z).store_unaligned(a.out_fz + i0);
+      for (std::size_t l = 0; l < W; ++l) stats.contacts += in[l];
+      deepest = xsimd::max(deepest, keep(ratio)); // finite and positive where touching
+      continue;
+    }
+    c.force.x.store_aligned(ofx), c.force.y.store_aligned(ofy), c.force.z.store_aligned(ofz);
     torque.x.store_aligned(otx), torque.y.store_aligned(oty), torque.z.store_aligned(otz);
     shear.x.store_aligned(osx), shear.y.store_aligned(osy), shear.z.store_aligned(osz);
-    (delta / br).store_aligned(oratio);
+    ratio.store_aligned(oratio);
+    dist.store_aligned(odist);
     for (std::size_t l = 0; l < W; ++l) {
-      const std::uint32_t i = a.near[k0 + l];
+      const std::uint32_t i = q[l];
       if (!in[l]) {
-        a.sx[i] = 0.0, a.sy[i] = 0.0, a.sz[i] = 0.0;
-        if (a.out_fx) a.out_fx[i] = 0.0;
-        if (a.out_fz) a.out_fz[i] = 0.0;
+        apart(l);
         continue;
       }
       ++stats.contacts;
@@ -278,6 +293,10 @@ ContactStats FaceKernel::operator()(Arch, const ContactLaw& law, const FaceBatch
       if (!(oratio[l] <= stats.max_overlap_ratio)) stats.max_overlap_ratio = oratio[l];
     }
   }
+  // The batches' maximum joins the lane-by-lane one (an infinity, once set, stays).
+  deepest.store_aligned(oratio);
+  for (std::size_t l = 0; l < W; ++l)
+    if (!(oratio[l] <= stats.max_overlap_ratio)) stats.max_overlap_ratio = oratio[l];
   return stats;
 }
 

@@ -185,12 +185,14 @@ struct Case3 {
   std::vector<double> x, y, z, vx, vy, vz, wx, w, wz, r, m, fx, fy, fz, tx, t, tz;
   std::vector<double> sx, sy, sz;    // pair shear
   std::vector<double> wsx, wsy, wsz; // face shear, by particle
+  std::vector<double> ofx, ofz;      // the face's force per particle (when asked for)
   std::vector<std::uint32_t> i, j, near;
   ParticleState state() { return {x, z, vx, vz, w, r, m, y, vy, wx, wz}; }
   ParticleForces forces() { return {fx, fz, t, fy, tx, tz}; }
 };
 
-Case3 make_case3(std::size_t pairs, std::uint64_t seed) {
+// gaps: some particles left out of the face's near list (batches that are not runs).
+Case3 make_case3(std::size_t pairs, std::uint64_t seed, bool gaps = false) {
   std::mt19937_64 g(seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   Case3 c;
@@ -204,7 +206,8 @@ Case3 make_case3(std::size_t pairs, std::uint64_t seed) {
     const double s = u(g) < 0.2 ? 0.0 : 2e-5 * u(g);
     c.wsx.push_back(s * (u(g) - 0.5)), c.wsy.push_back(s * (u(g) - 0.5)),
         c.wsz.push_back(s * (u(g) - 0.5));
-    c.near.push_back(std::uint32_t(k));
+    if (!gaps || k % 11 != 5) c.near.push_back(std::uint32_t(k));
+    c.ofx.push_back(7.0), c.ofz.push_back(7.0); // stale
   }
   for (std::size_t p = 0; p < pairs; ++p) {
     const std::size_t a = 2 * p, b = a + 1;
@@ -226,8 +229,9 @@ Case3 make_case3(std::size_t pairs, std::uint64_t seed) {
 
 bool same3(Case3& a, Case3& b) {
   bool ok = true;
-  for (auto m : {&Case3::fx, &Case3::fy, &Case3::fz, &Case3::tx, &Case3::t, &Case3::tz, &Case3::sx,
-                 &Case3::sy, &Case3::sz, &Case3::wsx, &Case3::wsy, &Case3::wsz})
+  for (auto m :
+       {&Case3::fx, &Case3::fy, &Case3::fz, &Case3::tx, &Case3::t, &Case3::tz, &Case3::sx,
+        &Case3::sy, &Case3::sz, &Case3::wsx, &Case3::wsy, &Case3::wsz, &Case3::ofx, &Case3::ofz})
     ok = ok && same(a.*m, b.*m);
   return ok;
 }
@@ -239,7 +243,9 @@ TEST_CASE("quasi-2D: SIMD pair and face-wall kernels equal the scalar ones bit f
   const auto avail = xsimd::available_architectures();
   int checked = 0;
   for (std::size_t pairs : {203u, 64u})
-    for (int variant = 0; variant < 16; ++variant) {
+    for (int variant = 0; variant < 64; ++variant) {
+      // Bits: 1 limit_force, 2 no tangential damping, 4 no shear update, 8 e = 1, 16 gaps in
+      // the face's near list, 32 the face's force per particle asked for.
       Material mat;
       if (variant & 8) mat.restitution = 1.0;
       ContactLaw law = mix(mat, mat);
@@ -248,12 +254,16 @@ TEST_CASE("quasi-2D: SIMD pair and face-wall kernels equal the scalar ones bit f
       const bool update = !(variant & 4);
       const double dt = 1e-5;
       const Wall face = front_wall(1.1e-3);
-      const Case3 base = make_case3(pairs, 300 + std::uint64_t(variant));
+      const Case3 base = make_case3(pairs, 300 + std::uint64_t(variant), variant & 16);
+      const bool outs = variant & 32;
+      auto out_x = [&](Case3& c) { return outs ? std::span<double>(c.ofx) : std::span<double>{}; };
+      auto out_z = [&](Case3& c) { return outs ? std::span<double>(c.ofz) : std::span<double>{}; };
       Case3 ref = base;
       const ContactStats rp = pair_forces(law, ref.state(), {ref.i, ref.j, ref.sx, ref.sz, ref.sy},
                                           ref.forces(), dt, update);
-      const ContactStats rw = wall_forces(law, face, ref.state(), ref.near,
-                                          {ref.wsx, ref.wsz, ref.wsy}, ref.forces(), dt, update);
+      const ContactStats rw =
+          wall_forces(law, face, ref.state(), ref.near, {ref.wsx, ref.wsz, ref.wsy}, ref.forces(),
+                      dt, update, out_x(ref), out_z(ref));
       REQUIRE(rp.contacts > pairs / 3);
       REQUIRE(rw.contacts > pairs / 2);
       REQUIRE(rw.max_overlap_ratio == INFINITY); // a centre behind the face is reported
@@ -304,9 +314,12 @@ TEST_CASE("quasi-2D: SIMD pair and face-wall kernels equal the scalar ones bit f
                                          c.fx.data(), c.fy.data(),  c.fz.data(),  c.tx.data(),
                                          c.t.data(),  c.tz.data(),  nullptr,      nullptr,
                                          wall.face_y, wall.face_ny, dt,           update};
-                ContactStats st = FaceKernel{}(Arch{}, law, args);
+                FaceBatchArgs with = args;
+                if (outs) with.out_fx = c.ofx.data(), with.out_fz = c.ofz.data();
+                ContactStats st = FaceKernel{}(Arch{}, law, with);
                 merge(st, wall_forces(law, wall, c.state(), std::span(c.near).subspan(full),
-                                      {c.wsx, c.wsz, c.wsy}, c.forces(), dt, update));
+                                      {c.wsx, c.wsz, c.wsy}, c.forces(), dt, update, out_x(c),
+                                      out_z(c)));
                 return st;
               });
         };
@@ -325,10 +338,10 @@ TEST_CASE("quasi-2D: SIMD pair and face-wall kernels equal the scalar ones bit f
           },
           [&](Case3& c, const Wall& wall) {
             return wall_forces_simd(law, wall, c.state(), c.near, {c.wsx, c.wsz, c.wsy}, c.forces(),
-                                    dt, update);
+                                    dt, update, out_x(c), out_z(c));
           });
     }
-  CHECK(checked >= 96);
+  CHECK(checked >= 384);
 }
 
 TEST_CASE("SIMD integration equals the scalar kick and drift bit for bit", "[kernels][simd]") {
