@@ -390,6 +390,22 @@ StepFailure World::compute_forces(bool update_shear, const Scan* scanned, bool k
       accumulate_pairs(incidence_start_, slots_, forces, b, e);
     ContactStats s;
     for (std::size_t w = 0; w < walls_.size(); ++w) {
+      if (config_.simd && p_.spatial && w + 1 < walls_.size() &&
+          walls_[w].kind == Wall::Kind::face && walls_[w + 1].kind == Wall::Kind::face) {
+        // The front and back faces in one pass over the range (faces_forces_simd()).
+        auto part = [&](const ShearView& v) {
+          return ShearView{v.x.subspan(b, e - b), v.z.subspan(b, e - b), v.y.subspan(b, e - b)};
+        };
+        auto out = [&](std::size_t k) {
+          const std::span<double> o = tracked_force(k);
+          return o.empty() ? o : o.subspan(b, e - b);
+        };
+        merge(s, faces_forces_simd(config_.wall_law, walls_[w], walls_[w + 1], state.sub(b, e),
+                                   part(wall_shear(w)), part(wall_shear(w + 1)), forces.sub(b, e),
+                                   config_.dt, update_shear, out(w), out(w + 1)));
+        ++w;
+        continue;
+      }
       // This range's part of the wall's list (which is in memory order).
       const std::span<const std::uint32_t> near = wall_near_[w];
       const auto lo = std::lower_bound(near.begin(), near.end(), std::uint32_t(b));

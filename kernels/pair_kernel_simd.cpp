@@ -84,6 +84,47 @@ ContactStats wall_forces_simd(const ContactLaw& law, const Wall& wall, const Par
   return stats;
 }
 
+ContactStats faces_forces_simd(const ContactLaw& law, const Wall& first, const Wall& second,
+                               const ParticleState& p, const ShearView& s0, const ShearView& s1,
+                               const ParticleForces& f, double dt, bool update_shear,
+                               std::span<double> out0, std::span<double> out1) {
+  static auto kernel = xsimd::dispatch<Archs>(FacesKernel{});
+  const std::size_t n = p.x.size(), full = n - n % simd_width();
+  FacesBatchArgs a{p.y.data(),
+                   p.vx.data(),
+                   p.vy.data(),
+                   p.vz.data(),
+                   p.wx.data(),
+                   p.w.data(),
+                   p.wz.data(),
+                   p.radius.data(),
+                   p.mass.data(),
+                   full,
+                   {s0.x.data(), s1.x.data()},
+                   {s0.y.data(), s1.y.data()},
+                   {s0.z.data(), s1.z.data()},
+                   f.fx.data(),
+                   f.fy.data(),
+                   f.fz.data(),
+                   f.tx.data(),
+                   f.t.data(),
+                   f.tz.data(),
+                   {out0.empty() ? nullptr : out0.data(), out1.empty() ? nullptr : out1.data()},
+                   {first.face_y, second.face_y},
+                   {first.face_ny, second.face_ny},
+                   dt,
+                   update_shear};
+  ContactStats stats = full ? kernel(law, a) : ContactStats{};
+  if (full == n) return stats;
+  // The last particles: the two faces one after the other, by the scalar code.
+  std::uint32_t tail[16];
+  for (std::size_t i = full; i < n; ++i) tail[i - full] = std::uint32_t(i);
+  const std::span<const std::uint32_t> near(tail, n - full);
+  merge(stats, wall_forces(law, first, p, near, s0, f, dt, update_shear, out0));
+  merge(stats, wall_forces(law, second, p, near, s1, f, dt, update_shear, out1));
+  return stats;
+}
+
 IntegrateArgs integrate_args(const ParticleState& p, const ParticleForces& f, Vec2 gravity,
                              double dt, bool drift_too, const Anchors& anchors) {
   IntegrateArgs a{};

@@ -48,6 +48,30 @@ struct FaceBatchArgs {
   bool update_shear;
 };
 
+// The quasi-2D model's two faces (the front then the back wall, consecutive in the walls'
+// order) against the particles 0 .. count (a batch multiple) in one pass. A sphere touches
+// one face at most (the box is at least as deep as the largest sphere), so the law runs once
+// per particle, where the face kernel ran it once per face. Bit for bit the face kernel of the
+// first face and then of the second over every particle (a particle outside a face's near
+// list, which cannot reach it before the next rebuild, has zero shear and force from it:
+// what this pass writes); a batch with a centre on or behind a face takes that path itself.
+struct FacesBatchArgs {
+  const double *y, *vx, *vy, *vz, *wx, *w, *wz, *radius, *mass;
+  std::size_t count;
+  double *sx[2], *sy[2], *sz[2];      // each face's shear, by particle
+  double *fx, *fy, *fz, *tx, *t, *tz; // forces and torques, added to
+  double* out_fx[2];                  // null, or a face's force per particle (x, as
+                                      // wall_forces()' out_fx)
+  double face_y[2], face_ny[2];
+  double dt;
+  bool update_shear;
+};
+
+struct FacesKernel {
+  template <class Arch>
+  ContactStats operator()(Arch, const ContactLaw& law, const FacesBatchArgs& a) const;
+};
+
 // kick() and (when drift) drift() on the particles 0 .. count (a batch multiple), lane by lane
 // the same IEEE operations as the scalar loops, bit for bit; with drift, scan_state() of the
 // new state in the same pass (without drift the scan is empty).
@@ -99,6 +123,14 @@ extern template StateScan IntegrateKernel::operator()<xsimd::avx2>(xsimd::avx2,
 extern template StateScan IntegrateKernel::operator()<xsimd::sse2>(xsimd::sse2,
                                                                    const IntegrateArgs&) const;
 
+extern template ContactStats FacesKernel::operator()<xsimd::avx512f>(xsimd::avx512f,
+                                                                     const ContactLaw&,
+                                                                     const FacesBatchArgs&) const;
+extern template ContactStats FacesKernel::operator()<xsimd::avx2>(xsimd::avx2, const ContactLaw&,
+                                                                  const FacesBatchArgs&) const;
+extern template ContactStats FacesKernel::operator()<xsimd::sse2>(xsimd::sse2, const ContactLaw&,
+                                                                  const FacesBatchArgs&) const;
+
 extern template ContactStats FaceKernel::operator()<xsimd::avx512f>(xsimd::avx512f,
                                                                     const ContactLaw&,
                                                                     const FaceBatchArgs&) const;
@@ -113,6 +145,14 @@ ContactStats wall_forces_simd(const ContactLaw& law, const Wall& wall, const Par
                               std::span<const std::uint32_t> near, const ShearView& s,
                               const ParticleForces& f, double dt, bool update_shear,
                               std::span<double> out_fx = {}, std::span<double> out_fz = {});
+
+// wall_forces() of the quasi-2D model's front face (first, s0, out0) and then its back face
+// (second, s1, out1) over every particle of p, in one pass on the best instruction set (the
+// last particles that do not fill a batch by the scalar code).
+ContactStats faces_forces_simd(const ContactLaw& law, const Wall& first, const Wall& second,
+                               const ParticleState& p, const ShearView& s0, const ShearView& s1,
+                               const ParticleForces& f, double dt, bool update_shear,
+                               std::span<double> out0 = {}, std::span<double> out1 = {});
 
 // kick() then (when drift) drift() and scan_state() on the best instruction set (the last
 // particles that do not fill a batch by the scalar loops). Without drift the scan is empty.

@@ -2,6 +2,7 @@
 // The definition of PairKernel::operator(), included by the per-instruction-set files. One
 // kernel for both models: S (spatial) adds the quasi-2D model's y components.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -294,6 +295,79 @@ ContactStats FaceKernel::operator()(Arch, const ContactLaw& law, const FaceBatch
     }
   }
   // The batches' maximum joins the lane-by-lane one (an infinity, once set, stays).
+  deepest.store_aligned(oratio);
+  for (std::size_t l = 0; l < W; ++l)
+    if (!(oratio[l] <= stats.max_overlap_ratio)) stats.max_overlap_ratio = oratio[l];
+  return stats;
+}
+
+template <class Arch>
+ContactStats FacesKernel::operator()(Arch, const ContactLaw& law, const FacesBatchArgs& a) const {
+  using B = Batch<Arch>;
+  using V = VecB3<Arch>;
+  constexpr std::size_t W = B::size;
+  ContactStats stats;
+  alignas(64) bool in[W];
+  alignas(64) double oratio[W];
+  const B zero(0.0), y0(a.face_y[0]), y1(a.face_y[1]), ny0(a.face_ny[0]), ny1(a.face_ny[1]);
+  B deepest(0.0);
+  for (std::size_t i = 0; i < a.count; i += W) {
+    auto get = [&](const double* f) { return B::load_unaligned(f + i); };
+    auto put = [&](double* f, const B& x) { x.store_unaligned(f + i); };
+    const B br = get(a.radius), y = get(a.y);
+    // wall_contact() of each face: the signed distance along its normal; touching iff below R.
+    const B d0 = (y - y0) * ny0, d1 = (y - y1) * ny1;
+    const auto t0 = d0 < br, t1 = d1 < br, t = t0 || t1;
+    if (!xsimd::any(t)) {
+      for (int f = 0; f < 2; ++f) {
+        put(a.sx[f], zero), put(a.sy[f], zero), put(a.sz[f], zero);
+        if (a.out_fx[f]) put(a.out_fx[f], zero);
+      }
+      continue;
+    }
+    const B dist = xsimd::select(t0, d0, d1);
+    if (xsimd::any(t0 && t1) || xsimd::any(t && !(dist > zero))) {
+      // Both faces touched, or a centre on or behind a face: the face kernel, face by face.
+      alignas(64) std::uint32_t near[W];
+      for (std::size_t l = 0; l < W; ++l) near[l] = std::uint32_t(i + l);
+      for (int f = 0; f < 2; ++f) {
+        const FaceBatchArgs one{
+            nullptr, a.y,         nullptr,  a.vx,        a.vy,         a.vz, a.wx,
+            a.w,     a.wz,        a.radius, a.mass,      near,         W,    a.sx[f],
+            a.sy[f], a.sz[f],     a.fx,     a.fy,        a.fz,         a.tx, a.t,
+            a.tz,    a.out_fx[f], nullptr,  a.face_y[f], a.face_ny[f], a.dt, a.update_shear};
+        merge(stats, FaceKernel{}(Arch{}, law, one));
+      }
+      continue;
+    }
+    // One face per lane (the one touched; the other face's values where neither is, unused).
+    auto pick = [&](double* const* f) { return xsimd::select(t0, get(f[0]), get(f[1])); };
+    const B ny = xsimd::select(t0, ny0, ny1);
+    const V d{zero, dist * ny, zero};
+    const B rinv = B(1.0) / dist;
+    const B delta = br - dist;
+    const B ci = br - 0.5 * delta;
+    const V v{get(a.vx), get(a.vy), get(a.vz)};
+    const V spin{get(a.wx), get(a.w), get(a.wz)};
+    V shear{pick(a.sx), pick(a.sy), pick(a.sz)};
+    const auto c = hertz_mindlin<V, V, B>(law, br, get(a.mass), d, rinv, delta, v, ci * spin, shear,
+                                          a.update_shear, a.dt);
+    const V torque = neg(ci) * c.n_cross_ft;
+    // A lane apart from a face gets zero shear from it; a lane adds +0 where it touches
+    // neither, which leaves its sums unchanged (contact_kernels.hpp).
+    const std::array<Mask<Arch>, 2> touches{t0, t1};
+    for (int f = 0; f < 2; ++f) {
+      auto keep = [&](const B& x) { return xsimd::select(touches[f], x, zero); };
+      put(a.sx[f], keep(shear.x)), put(a.sy[f], keep(shear.y)), put(a.sz[f], keep(shear.z));
+      if (a.out_fx[f]) put(a.out_fx[f], keep(c.force.x));
+    }
+    auto add = [&](double* f, const B& x) { put(f, get(f) + xsimd::select(t, x, zero)); };
+    add(a.fx, c.force.x), add(a.fz, c.force.z), add(a.fy, c.force.y);
+    add(a.tx, torque.x), add(a.t, torque.y), add(a.tz, torque.z);
+    t.store_aligned(in);
+    for (std::size_t l = 0; l < W; ++l) stats.contacts += in[l];
+    deepest = xsimd::max(deepest, xsimd::select(t, delta / br, zero)); // finite, positive
+  }
   deepest.store_aligned(oratio);
   for (std::size_t l = 0; l < W; ++l)
     if (!(oratio[l] <= stats.max_overlap_ratio)) stats.max_overlap_ratio = oratio[l];

@@ -8,4 +8,6 @@ template ContactStats FaceKernel::operator()<xsimd::avx512f>(xsimd::avx512f, con
                                                              const FaceBatchArgs&) const;
 template ContactStats PairKernel::operator()<xsimd::avx512f>(xsimd::avx512f, const ContactLaw&,
                                                              const PairBatchArgs&) const;
+template ContactStats FacesKernel::operator()<xsimd::avx512f>(xsimd::avx512f, const ContactLaw&,
+                                                              const FacesBatchArgs&) const;
 } // namespace silo

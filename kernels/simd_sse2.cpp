@@ -8,4 +8,6 @@ template ContactStats FaceKernel::operator()<xsimd::sse2>(xsimd::sse2, const Con
                                                           const FaceBatchArgs&) const;
 template ContactStats PairKernel::operator()<xsimd::sse2>(xsimd::sse2, const ContactLaw&,
                                                           const PairBatchArgs&) const;
+template ContactStats FacesKernel::operator()<xsimd::sse2>(xsimd::sse2, const ContactLaw&,
+                                                           const FacesBatchArgs&) const;
 } // namespace silo

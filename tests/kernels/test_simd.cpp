@@ -496,3 +496,123 @@ TEST_CASE("SIMD integration scans the drifted state as scan_state does", "[kerne
   }
   CHECK(checked >= 100);
 }
+
+TEST_CASE("quasi-2D: both faces in one pass equal the face walls one after the other",
+          "[kernels][simd][quasi2d]") {
+  // Spheres between the faces of a box 1.1 d deep: pressed into the front face or the back
+  // one, apart from both, or (a few) with the centre behind a face; the reference is
+  // wall_forces() of the front face and then of the back face over every particle.
+  const auto avail = xsimd::available_architectures();
+  int checked = 0;
+  const double d = 1e-3, depth = 1.1e-3, dt = 1e-5;
+  const Wall front = front_wall(depth), back = back_wall(depth);
+  for (const std::size_t n : {203u, 64u, 5u})
+    for (int variant = 0; variant < 8; ++variant) {
+      Material mat;
+      ContactLaw law = mix(mat, mat);
+      law.limit_force = variant & 1;
+      law.tangential_damping = !(variant & 2);
+      const bool update = !(variant & 4);
+      std::mt19937_64 g(500 + n + std::uint64_t(variant));
+      std::uniform_real_distribution<double> u(0.0, 1.0);
+      // 0..16: y vy vz vx wx w wz r m fx fy fz tx t tz (unused), then the shear of each face
+      // (17..22) and each face's force output (23, 24).
+      std::vector<std::vector<double>> base(25, std::vector<double>(n));
+      for (std::size_t i = 0; i < n; ++i) {
+        const double r = 0.5 * d * (0.95 + 0.05 * u(g));
+        const double pick = u(g);
+        const double into = r * (0.002 * u(g));
+        double y = (u(g) - 0.5) * (depth - 2 * r) * 0.9; // apart from both
+        if (pick < 0.3) y = -0.5 * depth + r - into;     // pressed into the front face
+        if (pick > 0.7) y = 0.5 * depth - r + into;      // pressed into the back face
+        if (u(g) < 0.02) y = (pick < 0.5 ? -1.0 : 1.0) * (0.5 * depth + 0.1 * r); // behind
+        base[0][i] = y;
+        for (int q : {1, 2, 3}) base[q][i] = 2 * u(g) - 1;
+        for (int q : {4, 5, 6}) base[q][i] = 1000 * (u(g) - 0.5);
+        base[7][i] = r, base[8][i] = sphere_mass(r, 2500.0);
+        for (int q = 9; q < 15; ++q) base[q][i] = 1e-4 * (u(g) - 0.5); // earlier forces
+        for (int q = 17; q < 23; ++q) base[q][i] = u(g) < 0.3 ? 0.0 : 2e-5 * (u(g) - 0.5);
+        base[23][i] = base[24][i] = 7.0; // stale
+      }
+      const bool outs = variant & 1;
+      struct Views {
+        ParticleState p;
+        ParticleForces f;
+        ShearView s0, s1;
+        std::span<double> o0, o1;
+      };
+      auto views = [&](std::vector<std::vector<double>>& a) {
+        // x and z are not read by a face; y is.
+        ParticleState p{a[15], a[16], a[3], a[2], a[5], a[7], a[8], a[0], a[1], a[4], a[6]};
+        ParticleForces f{a[9], a[11], a[13], a[10], a[12], a[14]};
+        return Views{p,
+                     f,
+                     {a[17], a[19], a[18]},
+                     {a[20], a[22], a[21]},
+                     outs ? std::span<double>(a[23]) : std::span<double>{},
+                     outs ? std::span<double>(a[24]) : std::span<double>{}};
+      };
+      auto ref = base;
+      auto rv = views(ref);
+      std::vector<std::uint32_t> all(n);
+      for (std::size_t i = 0; i < n; ++i) all[i] = std::uint32_t(i);
+      ContactStats rs = wall_forces(law, front, rv.p, all, rv.s0, rv.f, dt, update, rv.o0);
+      merge(rs, wall_forces(law, back, rv.p, all, rv.s1, rv.f, dt, update, rv.o1));
+      auto check = [&](const char* name, auto run) {
+        auto c = base;
+        auto v = views(c);
+        const ContactStats st = run(v);
+        INFO(name << ", " << n << " particles, variant " << variant);
+        for (int q = 0; q < 25; ++q)
+          CHECK(std::memcmp(c[q].data(), ref[q].data(), n * sizeof(double)) == 0);
+        CHECK(st.contacts == rs.contacts);
+        CHECK(std::memcmp(&st.max_overlap_ratio, &rs.max_overlap_ratio, 8) == 0);
+        ++checked;
+      };
+      auto arch = [&](auto a, const char* name) {
+        using Arch = decltype(a);
+        const std::size_t width = Arch::alignment() / sizeof(double);
+        check(name, [&](Views& v) {
+          const std::size_t full = n - n % width;
+          auto o = [&](std::span<double> s) { return s.empty() ? nullptr : s.data(); };
+          const FacesBatchArgs args{v.p.y.data(),
+                                    v.p.vx.data(),
+                                    v.p.vy.data(),
+                                    v.p.vz.data(),
+                                    v.p.wx.data(),
+                                    v.p.w.data(),
+                                    v.p.wz.data(),
+                                    v.p.radius.data(),
+                                    v.p.mass.data(),
+                                    full,
+                                    {v.s0.x.data(), v.s1.x.data()},
+                                    {v.s0.y.data(), v.s1.y.data()},
+                                    {v.s0.z.data(), v.s1.z.data()},
+                                    v.f.fx.data(),
+                                    v.f.fy.data(),
+                                    v.f.fz.data(),
+                                    v.f.tx.data(),
+                                    v.f.t.data(),
+                                    v.f.tz.data(),
+                                    {o(v.o0), o(v.o1)},
+                                    {front.face_y, back.face_y},
+                                    {front.face_ny, back.face_ny},
+                                    dt,
+                                    update};
+          ContactStats st = FacesKernel{}(Arch{}, law, args);
+          const std::span<const std::uint32_t> tail = std::span(all).subspan(full);
+          merge(st, wall_forces(law, front, v.p, tail, v.s0, v.f, dt, update, v.o0));
+          merge(st, wall_forces(law, back, v.p, tail, v.s1, v.f, dt, update, v.o1));
+          return st;
+        });
+      };
+      arch(xsimd::sse2{}, "sse2");
+      if (avail.avx2) arch(xsimd::avx2{}, "avx2");
+      if (avail.avx512f) arch(xsimd::avx512f{}, "avx512f");
+      check("dispatched", [&](Views& v) {
+        return faces_forces_simd(law, front, back, v.p, v.s0, v.s1, v.f, dt, update, v.o0, v.o1);
+      });
+      if (n > 100) REQUIRE(rs.contacts > n / 3);
+    }
+  CHECK(checked >= 3 * 8 * 2);
+}
