@@ -313,81 +313,91 @@ StepFailure World::compute_forces(bool update_shear, const Scan* scanned, bool k
   // in list order (the incidence lists), as the one-pass kernel would, and adds its walls'
   // forces in scene order. The statistics are a count and a maximum: the same in any order.
   const std::size_t np = pairs_.size(), n = p_.size();
-  if (p_.spatial)
-    slots3_.resize(2 * np);
-  else
-    slots_.resize(2 * np);
-  const PairResults res{slots_, slot_of_, slots3_};
   const auto state = p_.state();
   const auto forces = p_.forces();
   const auto list = pairs_.view();
-  // Each thread takes a contiguous run of chunks (so that a pair's shear and slots stay in
-  // one core's cache from step to step). The runs are cut so that they should take the same
-  // time: a chunk's cost is its pairs plus its contacts thrice (at the last step), and each
-  // thread's share of the cost is inverse to its seconds per unit of cost, averaged over the
-  // last steps (the list is in stable-id order, its dense and sparse parts are not spread
-  // evenly over it, and the cores of a shared machine do not run equally fast). The cut
-  // changes no bit: each pair writes its own results, and the statistics are a count and a
-  // maximum.
-  constexpr std::size_t pchunk = 256;
-  const std::size_t nchunks = (np + pchunk - 1) / pchunk;
-  if (chunk_cost_.size() != nchunks) chunk_cost_.assign(nchunks, 1.0);
-  chunk_stats_.assign(std::max<std::size_t>(nchunks, 1), ContactStats{});
-  chunk_prefix_.resize(nchunks + 1);
-  chunk_prefix_[0] = 0.0;
-  for (std::size_t c = 0; c < nchunks; ++c)
-    chunk_prefix_[c + 1] = chunk_prefix_[c] + chunk_cost_[c];
-  const std::size_t threads = range_count();
-  if (thread_pace_.size() != threads) thread_pace_.assign(threads, 0.0);
-  auto pair_chunk = [&](std::size_t c) {
-    const std::size_t b = c * pchunk, e = std::min(np, b + pchunk);
-    chunk_stats_[c] =
-        config_.simd
-            ? pair_results_simd(config_.pair_law, state, list, res, b, e, config_.dt, update_shear)
-            : pair_results(config_.pair_law, state, list, res, b, e, config_.dt, update_shear);
-  };
-#pragma omp parallel if (np > chunk)
-  {
-    const std::size_t t = std::size_t(omp_get_thread_num()),
-                      nt = std::size_t(omp_get_num_threads());
-    // Thread u's share of the cost: 1 / pace, or even while a pace is unknown.
-    bool known = true;
-    for (std::size_t u = 0; u < nt; ++u) known = known && thread_pace_[u] > 0.0;
-    double total = 0.0;
-    for (std::size_t u = 0; u < nt; ++u) total += known ? 1.0 / thread_pace_[u] : 1.0;
-    auto cut = [&](std::size_t u) { // the first chunk of thread u's run
-      double before = 0.0;
-      for (std::size_t v = 0; v < u; ++v) before += known ? 1.0 / thread_pace_[v] : 1.0;
-      const double target = chunk_prefix_[nchunks] * before / total;
-      return std::size_t(std::lower_bound(chunk_prefix_.begin(), chunk_prefix_.end(), target) -
-                         chunk_prefix_.begin());
-    };
-    const std::size_t cb = t == 0 ? 0 : cut(t), ce = t + 1 == nt ? nchunks : cut(t + 1);
-#pragma omp barrier
-    const double start = omp_get_wtime();
-    for (std::size_t c = cb; c < ce; ++c) pair_chunk(c);
-    const double seconds = omp_get_wtime() - start;
-    double cost = 0.0;
-    for (std::size_t c = cb; c < ce; ++c) {
-      const std::size_t pairs = std::min(np, (c + 1) * pchunk) - c * pchunk;
-      chunk_cost_[c] = double(pairs) + 3.0 * double(chunk_stats_[c].contacts);
-      cost += chunk_cost_[c];
-    }
-    if (cost > 0.0) {
-      const double pace = seconds / cost;
-      thread_pace_[t] = thread_pace_[t] > 0.0 ? 0.9 * thread_pace_[t] + 0.1 * pace : pace;
-    }
-  }
   ContactStats stats;
-  for (std::size_t c = 0; c < nchunks; ++c) merge(stats, chunk_stats_[c]);
+  // On one thread the pairs add their forces in list order themselves (pair_forces(): the
+  // same additions in the same order as the slots' sums, without the slots).
+  const bool one_pass = range_count() == 1;
+  if (one_pass) {
+    for (auto* v : {&forces.fx, &forces.fz, &forces.t, &forces.fy, &forces.tx, &forces.tz})
+      std::fill(v->begin(), v->end(), 0.0);
+    stats = config_.simd
+                ? pair_forces_simd(config_.pair_law, state, list, forces, 0, np, config_.dt,
+                                   update_shear)
+                : pair_forces(config_.pair_law, state, list, forces, config_.dt, update_shear);
+  } else {
+    if (p_.spatial)
+      slots3_.resize(2 * np);
+    else
+      slots_.resize(2 * np);
+    const PairResults res{slots_, slot_of_, slots3_};
+    // Each thread takes a contiguous run of chunks (so that a pair's shear and slots stay in
+    // one core's cache from step to step). The runs are cut so that they should take the same
+    // time: a chunk's cost is its pairs plus its contacts thrice (at the last step), and each
+    // thread's share of the cost is inverse to its seconds per unit of cost, averaged over the
+    // last steps (the list is in stable-id order, its dense and sparse parts are not spread
+    // evenly over it, and the cores of a shared machine do not run equally fast). The cut
+    // changes no bit: each pair writes its own results, and the statistics are a count and a
+    // maximum.
+    constexpr std::size_t pchunk = 256;
+    const std::size_t nchunks = (np + pchunk - 1) / pchunk;
+    if (chunk_cost_.size() != nchunks) chunk_cost_.assign(nchunks, 1.0);
+    chunk_stats_.assign(std::max<std::size_t>(nchunks, 1), ContactStats{});
+    chunk_prefix_.resize(nchunks + 1);
+    chunk_prefix_[0] = 0.0;
+    for (std::size_t c = 0; c < nchunks; ++c)
+      chunk_prefix_[c + 1] = chunk_prefix_[c] + chunk_cost_[c];
+    const std::size_t threads = range_count();
+    if (thread_pace_.size() != threads) thread_pace_.assign(threads, 0.0);
+    auto pair_chunk = [&](std::size_t c) {
+      const std::size_t b = c * pchunk, e = std::min(np, b + pchunk);
+      chunk_stats_[c] = config_.simd ? pair_results_simd(config_.pair_law, state, list, res, b, e,
+                                                         config_.dt, update_shear)
+                                     : pair_results(config_.pair_law, state, list, res, b, e,
+                                                    config_.dt, update_shear);
+    };
+#pragma omp parallel if (np > chunk)
+    {
+      const std::size_t t = std::size_t(omp_get_thread_num()),
+                        nt = std::size_t(omp_get_num_threads());
+      // Thread u's share of the cost: 1 / pace, or even while a pace is unknown.
+      bool known = true;
+      for (std::size_t u = 0; u < nt; ++u) known = known && thread_pace_[u] > 0.0;
+      double total = 0.0;
+      for (std::size_t u = 0; u < nt; ++u) total += known ? 1.0 / thread_pace_[u] : 1.0;
+      auto cut = [&](std::size_t u) { // the first chunk of thread u's run
+        double before = 0.0;
+        for (std::size_t v = 0; v < u; ++v) before += known ? 1.0 / thread_pace_[v] : 1.0;
+        const double target = chunk_prefix_[nchunks] * before / total;
+        return std::size_t(std::lower_bound(chunk_prefix_.begin(), chunk_prefix_.end(), target) -
+                           chunk_prefix_.begin());
+      };
+      const std::size_t cb = t == 0 ? 0 : cut(t), ce = t + 1 == nt ? nchunks : cut(t + 1);
+#pragma omp barrier
+      const double start = omp_get_wtime();
+      for (std::size_t c = cb; c < ce; ++c) pair_chunk(c);
+      const double seconds = omp_get_wtime() - start;
+      double cost = 0.0;
+      for (std::size_t c = cb; c < ce; ++c) {
+        const std::size_t pairs = std::min(np, (c + 1) * pchunk) - c * pchunk;
+        chunk_cost_[c] = double(pairs) + 3.0 * double(chunk_stats_[c].contacts);
+        cost += chunk_cost_[c];
+      }
+      if (cost > 0.0) {
+        const double pace = seconds / cost;
+        thread_pace_[t] = thread_pace_[t] > 0.0 ? 0.9 * thread_pace_[t] + 0.1 * pace : pace;
+      }
+    }
+    for (std::size_t c = 0; c < nchunks; ++c) merge(stats, chunk_stats_[c]);
+  }
   range_stats_.assign(range_count(), ContactStats{});
   const bool watching = kick_after && !std::isnan(watch_z_);
   if (watching) range_lists_.resize(range_count());
   for_ranges_indexed(n, [&](std::size_t t, std::size_t b, std::size_t e) {
-    if (p_.spatial)
-      accumulate_pairs(incidence_start_, slots3_, forces, b, e);
-    else
-      accumulate_pairs(incidence_start_, slots_, forces, b, e);
+    if (!one_pass && p_.spatial) accumulate_pairs(incidence_start_, slots3_, forces, b, e);
+    if (!one_pass && !p_.spatial) accumulate_pairs(incidence_start_, slots_, forces, b, e);
     ContactStats s;
     for (std::size_t w = 0; w < walls_.size(); ++w) {
       if (config_.simd && p_.spatial && w + 1 < walls_.size() &&

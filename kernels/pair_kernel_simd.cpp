@@ -41,6 +41,28 @@ ContactStats pair_results_simd(const ContactLaw& law, const ParticleState& p, Pa
   return stats;
 }
 
+ContactStats pair_forces_simd(const ContactLaw& law, const ParticleState& p, PairListView list,
+                              const ParticleForces& f, std::size_t begin, std::size_t end,
+                              double dt, bool update_shear) {
+  static auto kernel = xsimd::dispatch<Archs>(PairKernel{});
+  const std::size_t full = (end - begin) - (end - begin) % simd_width();
+  PairBatchArgs args{p.x.data(),    p.z.data(),      p.vx.data(),    p.vz.data(),
+                     p.w.data(),    p.radius.data(), p.mass.data(),  list.i.data(),
+                     list.j.data(), list.sx.data(),  list.sz.data(), nullptr,
+                     nullptr,       begin,           full,           dt,
+                     update_shear};
+  args.fx = f.fx.data(), args.fz = f.fz.data(), args.t = f.t.data();
+  if (p.spatial()) {
+    args.y = p.y.data(), args.vy = p.vy.data(), args.wx = p.wx.data(), args.wz = p.wz.data();
+    args.sy = list.sy.data();
+    args.fy = f.fy.data(), args.tx = f.tx.data(), args.tz = f.tz.data();
+  }
+  ContactStats stats = full ? kernel(law, args) : ContactStats{};
+  if (begin + full < end)
+    merge(stats, pair_forces(law, p, list.subrange(begin + full, end), f, dt, update_shear));
+  return stats;
+}
+
 ContactStats wall_forces_simd(const ContactLaw& law, const Wall& wall, const ParticleState& p,
                               std::span<const std::uint32_t> near, const ShearView& s,
                               const ParticleForces& f, double dt, bool update_shear,

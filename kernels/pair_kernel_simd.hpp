@@ -32,6 +32,10 @@ struct PairBatchArgs {
   const double *y = nullptr, *vy = nullptr, *wx = nullptr, *wz = nullptr;
   double* sy = nullptr;
   PairSlot3* slots3 = nullptr;
+  // One pass (or null): each pair's forces added to its particles' sums in list order, as
+  // pair_forces() adds them, instead of written to slots (slots and slot_of unused).
+  double *fx = nullptr, *fz = nullptr, *t = nullptr;
+  double *fy = nullptr, *tx = nullptr, *tz = nullptr; // quasi-2D
 };
 
 // A front or back wall of the quasi-2D model against the particles near it (Wall::Kind::face;
@@ -167,6 +171,12 @@ std::size_t simd_width();
 ContactStats pair_results_simd(const ContactLaw& law, const ParticleState& p, PairListView list,
                                const PairResults& r, std::size_t begin, std::size_t end, double dt,
                                bool update_shear);
+
+// pair_forces() on the pairs [begin, end) on the best instruction set: the forces added to f
+// in list order (one thread: no slots, no sums after), bit for bit.
+ContactStats pair_forces_simd(const ContactLaw& law, const ParticleState& p, PairListView list,
+                              const ParticleForces& f, std::size_t begin, std::size_t end,
+                              double dt, bool update_shear);
 
 // The instruction set pair_forces_simd() uses on this machine: "avx512f", "avx2" or "sse2".
 std::string simd_arch();

@@ -52,7 +52,12 @@ ContactStats pair_batches(const ContactLaw& law, const PairBatchArgs& a) {
     a.sx[k] = 0.0, a.sz[k] = 0.0;
     if constexpr (S) a.sy[k] = 0.0;
   };
+  const bool one_pass = a.fx != nullptr;
   auto apart = [&](std::size_t k) {
+    if (one_pass) {
+      if (forget) clear(k);
+      return;
+    }
     if constexpr (S) {
       a.slots3[a.slot_of[2 * k]] = {}, a.slots3[a.slot_of[2 * k + 1]] = {};
     } else {
@@ -131,6 +136,20 @@ ContactStats pair_batches(const ContactLaw& law, const PairBatchArgs& a) {
     // are finite, so the maximum is the scalar code's whatever the order).
     deepest = xsimd::max(deepest, keep(delta / xsimd::min(bri, brj)));
     for (std::size_t l = 0; l < W; ++l) stats.contacts += in[l];
+    if (one_pass) {
+      // pair_forces()' additions, lane by lane in list order (a lane apart adds zeros, which
+      // leave a sum that started at +0 unchanged: contact_kernels.hpp).
+      for (std::size_t l = 0; l < W; ++l) {
+        const std::uint32_t i = pi[l], j = pj[l];
+        a.fx[i] += ofx[l], a.fz[i] += ofz[l];
+        if constexpr (S) a.fy[i] += ofy[l], a.tx[i] += otxi[l], a.tz[i] += otzi[l];
+        a.t[i] += oti[l];
+        a.fx[j] += -ofx[l], a.fz[j] += -ofz[l];
+        if constexpr (S) a.fy[j] += -ofy[l], a.tx[j] += otxj[l], a.tz[j] += otzj[l];
+        a.t[j] += otj[l];
+      }
+      continue;
+    }
     for (std::size_t l = 0; l < W; ++l) {
       const std::size_t k = k0 + l;
       // Every lane writes both slots: a lane apart zeros (-0 on the j side, which a sum
