@@ -106,36 +106,34 @@ ContactStats wall_forces_simd(const ContactLaw& law, const Wall& wall, const Par
   return stats;
 }
 
+FacesBatchArgs faces_args(const Wall& first, const Wall& second, const ParticleState& p,
+                          const ShearView& s0, const ShearView& s1, const ParticleForces& f,
+                          double dt, bool update_shear, std::span<double> out0,
+                          std::span<double> out1) {
+  auto out = [](std::span<double> o) { return o.empty() ? nullptr : o.data(); };
+  FacesBatchArgs a{};
+  a.y = p.y.data(), a.vx = p.vx.data(), a.vy = p.vy.data(), a.vz = p.vz.data();
+  a.wx = p.wx.data(), a.w = p.w.data(), a.wz = p.wz.data();
+  a.radius = p.radius.data(), a.mass = p.mass.data(), a.count = p.x.size();
+  a.sx[0] = s0.x.data(), a.sy[0] = s0.y.data(), a.sz[0] = s0.z.data();
+  a.sx[1] = s1.x.data(), a.sy[1] = s1.y.data(), a.sz[1] = s1.z.data();
+  a.fx = f.fx.data(), a.fy = f.fy.data(), a.fz = f.fz.data();
+  a.tx = f.tx.data(), a.t = f.t.data(), a.tz = f.tz.data();
+  a.out_fx[0] = out(out0), a.out_fx[1] = out(out1);
+  a.face_y[0] = first.face_y, a.face_y[1] = second.face_y;
+  a.face_ny[0] = first.face_ny, a.face_ny[1] = second.face_ny;
+  a.dt = dt, a.update_shear = update_shear;
+  return a;
+}
+
 ContactStats faces_forces_simd(const ContactLaw& law, const Wall& first, const Wall& second,
                                const ParticleState& p, const ShearView& s0, const ShearView& s1,
                                const ParticleForces& f, double dt, bool update_shear,
                                std::span<double> out0, std::span<double> out1) {
   static auto kernel = xsimd::dispatch<Archs>(FacesKernel{});
   const std::size_t n = p.x.size(), full = n - n % simd_width();
-  FacesBatchArgs a{p.y.data(),
-                   p.vx.data(),
-                   p.vy.data(),
-                   p.vz.data(),
-                   p.wx.data(),
-                   p.w.data(),
-                   p.wz.data(),
-                   p.radius.data(),
-                   p.mass.data(),
-                   full,
-                   {s0.x.data(), s1.x.data()},
-                   {s0.y.data(), s1.y.data()},
-                   {s0.z.data(), s1.z.data()},
-                   f.fx.data(),
-                   f.fy.data(),
-                   f.fz.data(),
-                   f.tx.data(),
-                   f.t.data(),
-                   f.tz.data(),
-                   {out0.empty() ? nullptr : out0.data(), out1.empty() ? nullptr : out1.data()},
-                   {first.face_y, second.face_y},
-                   {first.face_ny, second.face_ny},
-                   dt,
-                   update_shear};
+  FacesBatchArgs a = faces_args(first, second, p, s0, s1, f, dt, update_shear, out0, out1);
+  a.count = full;
   ContactStats stats = full ? kernel(law, a) : ContactStats{};
   if (full == n) return stats;
   // The last particles: the two faces one after the other, by the scalar code.

@@ -71,6 +71,13 @@ struct FacesBatchArgs {
   bool update_shear;
 };
 
+// The arguments for both faces over every particle of p (count: all of them; a kernel call
+// needs a batch multiple).
+FacesBatchArgs faces_args(const Wall& first, const Wall& second, const ParticleState& p,
+                          const ShearView& s0, const ShearView& s1, const ParticleForces& f,
+                          double dt, bool update_shear, std::span<double> out0 = {},
+                          std::span<double> out1 = {});
+
 struct FacesKernel {
   template <class Arch>
   ContactStats operator()(Arch, const ContactLaw& law, const FacesBatchArgs& a) const;

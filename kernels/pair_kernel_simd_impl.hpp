@@ -35,6 +35,15 @@ inline B lanes(const double* f, const std::uint32_t* q, std::index_sequence<L...
   }
 }
 
+// The lanes' deepest overlaps (a batch maximum) joined to the statistics' maximum, as
+// merge() joins two maxima.
+template <class B> inline void join_deepest(ContactStats& stats, const B& deepest) {
+  alignas(64) double lane[B::size];
+  deepest.store_aligned(lane);
+  for (std::size_t l = 0; l < B::size; ++l)
+    if (!(lane[l] <= stats.max_overlap_ratio)) stats.max_overlap_ratio = lane[l];
+}
+
 template <class Arch, bool S>
 ContactStats pair_batches(const ContactLaw& law, const PairBatchArgs& a) {
   using B = Batch<Arch>;
@@ -43,7 +52,7 @@ ContactStats pair_batches(const ContactLaw& law, const PairBatchArgs& a) {
   constexpr std::size_t W = B::size;
   constexpr std::size_t Y = S ? W : 1; // the y lanes' storage (unused when planar)
   ContactStats stats;
-  alignas(64) double ofx[W], ofz[W], oti[W], otj[W], oratio[W];
+  alignas(64) double ofx[W], ofz[W], oti[W], otj[W];
   alignas(64) double ofy[Y], otxi[Y], otzi[Y], otxj[Y], otzj[Y];
   alignas(64) bool in[W];
   B deepest(0.0);
@@ -163,9 +172,7 @@ ContactStats pair_batches(const ContactLaw& law, const PairBatchArgs& a) {
       }
     }
   }
-  deepest.store_aligned(oratio);
-  for (std::size_t l = 0; l < W; ++l)
-    stats.max_overlap_ratio = std::max(stats.max_overlap_ratio, oratio[l]);
+  join_deepest(stats, deepest);
   return stats;
 }
 } // namespace
@@ -225,6 +232,31 @@ template <class Arch> StateScan IntegrateKernel::operator()(Arch, const Integrat
   return {!xsimd::all(finite), !xsimd::all(stay)};
 }
 
+namespace {
+// wall_forces()' contact law for a face (Wall::Kind::face) on a batch: the centres at signed
+// distance dist along the normal (0, ny, 0), with their radii, masses, velocities and spins;
+// updates shear. Returns the law's result, the torque and the overlap.
+template <class Arch> struct FaceContact {
+  ContactResult<VecB3<Arch>, VecB3<Arch>, Batch<Arch>> c;
+  VecB3<Arch> torque;
+  Batch<Arch> delta;
+};
+template <class Arch>
+inline FaceContact<Arch>
+face_law(const ContactLaw& law, const Batch<Arch>& br, const Batch<Arch>& m,
+         const Batch<Arch>& dist, const Batch<Arch>& ny, const VecB3<Arch>& v,
+         const VecB3<Arch>& spin, VecB3<Arch>& shear, bool update_shear, double dt) {
+  using B = Batch<Arch>;
+  const VecB3<Arch> d{B(0.0), dist * ny, B(0.0)};
+  const B rinv = B(1.0) / dist;
+  const B delta = br - dist;
+  const B ci = br - 0.5 * delta;
+  const auto c = hertz_mindlin<VecB3<Arch>, VecB3<Arch>, B>(law, br, m, d, rinv, delta, v,
+                                                            ci * spin, shear, update_shear, dt);
+  return {c, neg(ci) * c.n_cross_ft, delta};
+}
+} // namespace
+
 template <class Arch>
 ContactStats FaceKernel::operator()(Arch, const ContactLaw& law, const FaceBatchArgs& a) const {
   using B = Batch<Arch>;
@@ -260,16 +292,10 @@ ContactStats FaceKernel::operator()(Arch, const ContactLaw& law, const FaceBatch
       for (std::size_t l = 0; l < W; ++l) apart(l);
       continue;
     }
-    const V d{zero, dist * face_ny, zero};
-    const B rinv = B(1.0) / dist;
-    const B delta = br - dist;
-    const B ci = br - 0.5 * delta;
-    const V v{get(a.vx), get(a.vy), get(a.vz)};
-    const V spin{get(a.wx), get(a.w), get(a.wz)};
     V shear{get(a.sx), get(a.sy), get(a.sz)};
-    const auto c = hertz_mindlin<V, V, B>(law, br, get(a.mass), d, rinv, delta, v, ci * spin, shear,
-                                          a.update_shear, a.dt);
-    const V torque = neg(ci) * c.n_cross_ft;
+    const auto [c, torque, delta] =
+        face_law<Arch>(law, br, get(a.mass), dist, face_ny, V{get(a.vx), get(a.vy), get(a.vz)},
+                       V{get(a.wx), get(a.w), get(a.wz)}, shear, a.update_shear, a.dt);
     const B ratio = delta / br;
     if (run && !xsimd::any(touching && !(dist > zero))) {
       // Whole batches: a lane apart gets zero shear and adds +0 to its sums, which leaves
@@ -313,10 +339,7 @@ ContactStats FaceKernel::operator()(Arch, const ContactLaw& law, const FaceBatch
       if (!(oratio[l] <= stats.max_overlap_ratio)) stats.max_overlap_ratio = oratio[l];
     }
   }
-  // The batches' maximum joins the lane-by-lane one (an infinity, once set, stays).
-  deepest.store_aligned(oratio);
-  for (std::size_t l = 0; l < W; ++l)
-    if (!(oratio[l] <= stats.max_overlap_ratio)) stats.max_overlap_ratio = oratio[l];
+  join_deepest(stats, deepest); // an infinity from a lane-by-lane batch stays
   return stats;
 }
 
@@ -327,7 +350,6 @@ ContactStats FacesKernel::operator()(Arch, const ContactLaw& law, const FacesBat
   constexpr std::size_t W = B::size;
   ContactStats stats;
   alignas(64) bool in[W];
-  alignas(64) double oratio[W];
   const B zero(0.0), y0(a.face_y[0]), y1(a.face_y[1]), ny0(a.face_ny[0]), ny1(a.face_ny[1]);
   B deepest(0.0);
   for (std::size_t i = 0; i < a.count; i += W) {
@@ -361,17 +383,10 @@ ContactStats FacesKernel::operator()(Arch, const ContactLaw& law, const FacesBat
     }
     // One face per lane (the one touched; the other face's values where neither is, unused).
     auto pick = [&](double* const* f) { return xsimd::select(t0, get(f[0]), get(f[1])); };
-    const B ny = xsimd::select(t0, ny0, ny1);
-    const V d{zero, dist * ny, zero};
-    const B rinv = B(1.0) / dist;
-    const B delta = br - dist;
-    const B ci = br - 0.5 * delta;
-    const V v{get(a.vx), get(a.vy), get(a.vz)};
-    const V spin{get(a.wx), get(a.w), get(a.wz)};
     V shear{pick(a.sx), pick(a.sy), pick(a.sz)};
-    const auto c = hertz_mindlin<V, V, B>(law, br, get(a.mass), d, rinv, delta, v, ci * spin, shear,
-                                          a.update_shear, a.dt);
-    const V torque = neg(ci) * c.n_cross_ft;
+    const auto [c, torque, delta] = face_law<Arch>(
+        law, br, get(a.mass), dist, xsimd::select(t0, ny0, ny1), V{get(a.vx), get(a.vy), get(a.vz)},
+        V{get(a.wx), get(a.w), get(a.wz)}, shear, a.update_shear, a.dt);
     // A lane apart from a face gets zero shear from it; a lane adds +0 where it touches
     // neither, which leaves its sums unchanged (contact_kernels.hpp).
     const std::array<Mask<Arch>, 2> touches{t0, t1};
@@ -387,9 +402,7 @@ ContactStats FacesKernel::operator()(Arch, const ContactLaw& law, const FacesBat
     for (std::size_t l = 0; l < W; ++l) stats.contacts += in[l];
     deepest = xsimd::max(deepest, xsimd::select(t, delta / br, zero)); // finite, positive
   }
-  deepest.store_aligned(oratio);
-  for (std::size_t l = 0; l < W; ++l)
-    if (!(oratio[l] <= stats.max_overlap_ratio)) stats.max_overlap_ratio = oratio[l];
+  join_deepest(stats, deepest);
   return stats;
 }
 

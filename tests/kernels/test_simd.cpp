@@ -95,6 +95,19 @@ template <class Arch> ContactStats run_arch(const ContactLaw& law, Case& c, doub
   });
 }
 
+// A state and its forces over 17 arrays: x z vx vz w r m fx fz t (y vy wx wz fy tx tz when
+// spatial).
+std::pair<ParticleState, ParticleForces> integration_views(std::vector<std::vector<double>>& a,
+                                                           bool spatial) {
+  ParticleState s{a[0], a[1], a[2], a[3], a[4], a[5], a[6]};
+  ParticleForces f{a[7], a[8], a[9]};
+  if (spatial) {
+    s.y = a[10], s.vy = a[11], s.wx = a[12], s.wz = a[13];
+    f.fy = a[14], f.tx = a[15], f.tz = a[16];
+  }
+  return {s, f};
+}
+
 } // namespace
 
 TEST_CASE("SIMD pair kernel equals the scalar kernel bit for bit", "[kernels][simd]") {
@@ -361,13 +374,7 @@ TEST_CASE("SIMD integration equals the scalar kick and drift bit for bit", "[ker
         for (int q : {9, 15, 16}) base[q][i] *= 1e-8; // torques, N m
       }
       auto views = [&](std::vector<std::vector<double>>& a) {
-        ParticleState s{a[0], a[1], a[2], a[3], a[4], a[5], a[6]};
-        ParticleForces f{a[7], a[8], a[9]};
-        if (spatial) {
-          s.y = a[10], s.vy = a[11], s.wx = a[12], s.wz = a[13];
-          f.fy = a[14], f.tx = a[15], f.tz = a[16];
-        }
-        return std::pair{s, f};
+        return integration_views(a, spatial);
       };
       const Vec2 gravity{0.0, -9.81};
       const double dt = 1e-5;
@@ -447,13 +454,7 @@ TEST_CASE("SIMD integration scans the drifted state as scan_state does", "[kerne
         auto anchor_x = ax;
         if (sp.far) anchor_x[sp.at] += 1e-3;
         auto views = [&](std::vector<std::vector<double>>& a) {
-          ParticleState s{a[0], a[1], a[2], a[3], a[4], a[5], a[6]};
-          ParticleForces f{a[7], a[8], a[9]};
-          if (spatial) {
-            s.y = a[10], s.vy = a[11], s.wx = a[12], s.wz = a[13];
-            f.fy = a[14], f.tx = a[15], f.tz = a[16];
-          }
-          return std::pair{s, f};
+          return integration_views(a, spatial);
         };
         const Anchors anchors{
             anchor_x, az, spatial ? std::span<const double>(ay) : std::span<const double>{}, limit};
@@ -574,31 +575,9 @@ TEST_CASE("quasi-2D: both faces in one pass equal the face walls one after the o
         const std::size_t width = Arch::alignment() / sizeof(double);
         check(name, [&](Views& v) {
           const std::size_t full = n - n % width;
-          auto o = [&](std::span<double> s) { return s.empty() ? nullptr : s.data(); };
-          const FacesBatchArgs args{v.p.y.data(),
-                                    v.p.vx.data(),
-                                    v.p.vy.data(),
-                                    v.p.vz.data(),
-                                    v.p.wx.data(),
-                                    v.p.w.data(),
-                                    v.p.wz.data(),
-                                    v.p.radius.data(),
-                                    v.p.mass.data(),
-                                    full,
-                                    {v.s0.x.data(), v.s1.x.data()},
-                                    {v.s0.y.data(), v.s1.y.data()},
-                                    {v.s0.z.data(), v.s1.z.data()},
-                                    v.f.fx.data(),
-                                    v.f.fy.data(),
-                                    v.f.fz.data(),
-                                    v.f.tx.data(),
-                                    v.f.t.data(),
-                                    v.f.tz.data(),
-                                    {o(v.o0), o(v.o1)},
-                                    {front.face_y, back.face_y},
-                                    {front.face_ny, back.face_ny},
-                                    dt,
-                                    update};
+          FacesBatchArgs args =
+              faces_args(front, back, v.p, v.s0, v.s1, v.f, dt, update, v.o0, v.o1);
+          args.count = full;
           ContactStats st = FacesKernel{}(Arch{}, law, args);
           const std::span<const std::uint32_t> tail = std::span(all).subspan(full);
           merge(st, wall_forces(law, front, v.p, tail, v.s0, v.f, dt, update, v.o0));
