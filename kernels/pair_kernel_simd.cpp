@@ -20,20 +20,32 @@ std::size_t simd_width() {
   return w();
 }
 
+namespace {
+// The state and the list for the kernel, on the pairs begin .. begin + pairs (a batch multiple);
+// the caller adds where the results go.
+PairBatchArgs pair_args(const ParticleState& p, PairListView list, std::size_t begin,
+                        std::size_t pairs, double dt, bool update_shear) {
+  PairBatchArgs a{};
+  a.x = p.x.data(), a.z = p.z.data(), a.vx = p.vx.data(), a.vz = p.vz.data(), a.w = p.w.data();
+  a.radius = p.radius.data(), a.mass = p.mass.data();
+  a.i = list.i.data(), a.j = list.j.data(), a.sx = list.sx.data(), a.sz = list.sz.data();
+  a.begin = begin, a.pairs = pairs, a.dt = dt, a.update_shear = update_shear;
+  if (p.spatial()) {
+    a.y = p.y.data(), a.vy = p.vy.data(), a.wx = p.wx.data(), a.wz = p.wz.data();
+    a.sy = list.sy.data();
+  }
+  return a;
+}
+} // namespace
+
 ContactStats pair_results_simd(const ContactLaw& law, const ParticleState& p, PairListView list,
                                const PairResults& r, std::size_t begin, std::size_t end, double dt,
                                bool update_shear) {
   static auto kernel = xsimd::dispatch<Archs>(PairKernel{});
   const std::size_t full = (end - begin) - (end - begin) % simd_width();
-  PairBatchArgs args{p.x.data(),       p.z.data(),      p.vx.data(),    p.vz.data(),
-                     p.w.data(),       p.radius.data(), p.mass.data(),  list.i.data(),
-                     list.j.data(),    list.sx.data(),  list.sz.data(), r.slots.data(),
-                     r.slot_of.data(), begin,           full,           dt,
-                     update_shear};
-  if (p.spatial()) {
-    args.y = p.y.data(), args.vy = p.vy.data(), args.wx = p.wx.data(), args.wz = p.wz.data();
-    args.sy = list.sy.data(), args.slots3 = r.slots3.data();
-  }
+  PairBatchArgs args = pair_args(p, list, begin, full, dt, update_shear);
+  args.slots = r.slots.data(), args.slot_of = r.slot_of.data();
+  if (p.spatial()) args.slots3 = r.slots3.data();
   ContactStats stats = full ? kernel(law, args) : ContactStats{};
   // The last pairs (fewer than a batch): the scalar code, continuing in list order.
   if (begin + full < end)
@@ -46,17 +58,9 @@ ContactStats pair_forces_simd(const ContactLaw& law, const ParticleState& p, Pai
                               double dt, bool update_shear) {
   static auto kernel = xsimd::dispatch<Archs>(PairKernel{});
   const std::size_t full = (end - begin) - (end - begin) % simd_width();
-  PairBatchArgs args{p.x.data(),    p.z.data(),      p.vx.data(),    p.vz.data(),
-                     p.w.data(),    p.radius.data(), p.mass.data(),  list.i.data(),
-                     list.j.data(), list.sx.data(),  list.sz.data(), nullptr,
-                     nullptr,       begin,           full,           dt,
-                     update_shear};
+  PairBatchArgs args = pair_args(p, list, begin, full, dt, update_shear);
   args.fx = f.fx.data(), args.fz = f.fz.data(), args.t = f.t.data();
-  if (p.spatial()) {
-    args.y = p.y.data(), args.vy = p.vy.data(), args.wx = p.wx.data(), args.wz = p.wz.data();
-    args.sy = list.sy.data();
-    args.fy = f.fy.data(), args.tx = f.tx.data(), args.tz = f.tz.data();
-  }
+  if (p.spatial()) args.fy = f.fy.data(), args.tx = f.tx.data(), args.tz = f.tz.data();
   ContactStats stats = full ? kernel(law, args) : ContactStats{};
   if (begin + full < end)
     merge(stats, pair_forces(law, p, list.subrange(begin + full, end), f, dt, update_shear));

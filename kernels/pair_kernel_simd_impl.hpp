@@ -62,15 +62,11 @@ ContactStats pair_batches(const ContactLaw& law, const PairBatchArgs& a) {
     if constexpr (S) a.sy[k] = 0.0;
   };
   const bool one_pass = a.fx != nullptr;
-  auto apart = [&](std::size_t k) {
-    if (one_pass) {
-      if (forget) clear(k);
-      return;
-    }
+  auto apart = [&](std::size_t k) { // zero slots (none in one pass); the shear forgotten or kept
     if constexpr (S) {
-      a.slots3[a.slot_of[2 * k]] = {}, a.slots3[a.slot_of[2 * k + 1]] = {};
+      if (!one_pass) a.slots3[a.slot_of[2 * k]] = {}, a.slots3[a.slot_of[2 * k + 1]] = {};
     } else {
-      a.slots[a.slot_of[2 * k]] = {}, a.slots[a.slot_of[2 * k + 1]] = {};
+      if (!one_pass) a.slots[a.slot_of[2 * k]] = {}, a.slots[a.slot_of[2 * k + 1]] = {};
     }
     if (forget) clear(k);
   };
@@ -266,17 +262,10 @@ ContactStats FaceKernel::operator()(Arch, const ContactLaw& law, const FaceBatch
   alignas(64) double osx[W], osy[W], osz[W], ofx[W], ofy[W], ofz[W], otx[W], oty[W], otz[W];
   alignas(64) double oratio[W], odist[W];
   alignas(64) bool in[W];
-  const B face_y(a.face_y), face_ny(a.face_ny), zero(0.0);
-  B deepest(0.0);
+  const B face_y(a.face_y), face_ny(a.face_ny);
   for (std::size_t k0 = 0; k0 < a.count; k0 += W) {
-    // A run of consecutive particles (the usual case: every particle is near a face) is read
-    // and written with whole batches; any other batch lane by lane.
     const std::uint32_t* q = a.near + k0;
-    const std::uint32_t i0 = q[0];
-    const bool run = q[W - 1] - i0 == W - 1; // the list is ascending, without repeats
-    auto get = [&](const double* f) {
-      return run ? B::load_unaligned(f + i0) : lanes<B>(f, q, std::make_index_sequence<W>{});
-    };
+    auto get = [&](const double* f) { return lanes<B>(f, q, std::make_index_sequence<W>{}); };
     const B br = get(a.radius);
     // wall_contact() of a face: the signed distance along its normal; touching iff below R.
     const B dist = (get(a.y) - face_y) * face_ny;
@@ -297,24 +286,6 @@ ContactStats FaceKernel::operator()(Arch, const ContactLaw& law, const FaceBatch
         face_law<Arch>(law, br, get(a.mass), dist, face_ny, V{get(a.vx), get(a.vy), get(a.vz)},
                        V{get(a.wx), get(a.w), get(a.wz)}, shear, a.update_shear, a.dt);
     const B ratio = delta / br;
-    if (run && !xsimd::any(touching && !(dist > zero))) {
-      // Whole batches: a lane apart gets zero shear and adds +0 to its sums, which leaves
-      // them unchanged (a sum that starts at +0 is never -0: contact_kernels.hpp).
-      auto keep = [&](const B& x) { return xsimd::select(touching, x, zero); };
-      auto add = [&](double* f, const B& x) {
-        (B::load_unaligned(f + i0) + keep(x)).store_unaligned(f + i0);
-      };
-      keep(shear.x).store_unaligned(a.sx + i0);
-      keep(shear.y).store_unaligned(a.sy + i0);
-      keep(shear.z).store_unaligned(a.sz + i0);
-      add(a.fx, c.force.x), add(a.fz, c.force.z), add(a.fy, c.force.y);
-      add(a.tx, torque.x), add(a.t, torque.y), add(a.tz, torque.z);
-      if (a.out_fx) keep(c.force.x).store_unaligned(a.out_fx + i0);
-      if (a.out_fz) keep(c.force.z).store_unaligned(a.out_fz + i0);
-      for (std::size_t l = 0; l < W; ++l) stats.contacts += in[l];
-      deepest = xsimd::max(deepest, keep(ratio)); // finite and positive where touching
-      continue;
-    }
     c.force.x.store_aligned(ofx), c.force.y.store_aligned(ofy), c.force.z.store_aligned(ofz);
     torque.x.store_aligned(otx), torque.y.store_aligned(oty), torque.z.store_aligned(otz);
     shear.x.store_aligned(osx), shear.y.store_aligned(osy), shear.z.store_aligned(osz);
@@ -339,7 +310,6 @@ ContactStats FaceKernel::operator()(Arch, const ContactLaw& law, const FaceBatch
       if (!(oratio[l] <= stats.max_overlap_ratio)) stats.max_overlap_ratio = oratio[l];
     }
   }
-  join_deepest(stats, deepest); // an infinity from a lane-by-lane batch stays
   return stats;
 }
 
