@@ -1,5 +1,6 @@
 #include "contact_list.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 
 #include "state_io.hpp"
@@ -8,21 +9,26 @@ namespace silo {
 
 void ContactList::rebuild(const std::vector<std::uint64_t>& new_keys,
                           std::span<const std::uint32_t> index_of_id, bool spatial) {
-  std::vector<double> sx(new_keys.size(), 0.0), sz(new_keys.size(), 0.0);
-  std::vector<double> sy(spatial ? new_keys.size() : 0, 0.0);
-  // Both key lists are sorted: one merge pass carries the history over.
-  std::size_t a = 0;
-  for (std::size_t b = 0; b < new_keys.size(); ++b) {
-    while (a < key_.size() && key_[a] < new_keys[b]) ++a;
-    if (a < key_.size() && key_[a] == new_keys[b]) {
-      sx[b] = sx_[a], sz[b] = sz_[a];
-      if (spatial) sy[b] = sy_[a];
+  const std::size_t n = new_keys.size(), blocks = (n + block - 1) / block;
+  new_sx_.resize(n), new_sz_.resize(n), new_sy_.resize(spatial ? n : 0);
+  // Both key lists are sorted: a merge carries the history over, by blocks of the new list in
+  // parallel (each block's merge starts where its first key is, or would be, in the old list).
+#pragma omp parallel for schedule(static) if (blocks > 1)
+  for (std::size_t c = 0; c < blocks; ++c) {
+    const std::size_t b0 = c * block, b1 = std::min(n, b0 + block);
+    std::size_t a =
+        std::size_t(std::lower_bound(key_.begin(), key_.end(), new_keys[b0]) - key_.begin());
+    for (std::size_t b = b0; b < b1; ++b) {
+      while (a < key_.size() && key_[a] < new_keys[b]) ++a;
+      const bool kept = a < key_.size() && key_[a] == new_keys[b];
+      new_sx_[b] = kept ? sx_[a] : 0.0, new_sz_[b] = kept ? sz_[a] : 0.0;
+      if (spatial) new_sy_[b] = kept ? sy_[a] : 0.0;
     }
   }
   key_ = new_keys;
-  sx_.swap(sx);
-  sz_.swap(sz);
-  sy_.swap(sy);
+  sx_.swap(new_sx_);
+  sz_.swap(new_sz_);
+  sy_.swap(new_sy_);
   remap(index_of_id);
 }
 
@@ -46,6 +52,7 @@ void ContactList::load(std::FILE* f) {
 void ContactList::remap(std::span<const std::uint32_t> index_of_id) {
   i_.resize(key_.size());
   j_.resize(key_.size());
+#pragma omp parallel for schedule(static) if (key_.size() > block)
   for (std::size_t k = 0; k < key_.size(); ++k) {
     i_[k] = index_of_id[key_[k] >> 32];
     j_[k] = index_of_id[key_[k] & 0xffffffffu];

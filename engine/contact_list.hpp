@@ -32,7 +32,9 @@ public:
 private:
   std::vector<std::uint64_t> key_;
   std::vector<std::uint32_t> i_, j_;
-  std::vector<double> sx_, sz_, sy_; // sy_: quasi-2D only (empty when planar)
+  std::vector<double> sx_, sz_, sy_;             // sy_: quasi-2D only (empty when planar)
+  std::vector<double> new_sx_, new_sz_, new_sy_; // rebuild()'s
+  static constexpr std::size_t block = 4096;     // rebuild()'s and remap()'s parallel blocks
 };
 
 } // namespace silo

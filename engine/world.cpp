@@ -116,6 +116,7 @@ double World::particle_gravitational(std::size_t i) const {
 
 double World::elastic_energy(std::size_t only) const {
   auto& self = const_cast<World&>(*this); // the views are mutable; nothing is written
+  sync_pairs();
   const auto state = self.p_.state();
   double e = pair_elastic_energy(config_.pair_law, state, self.pairs_.view(), only);
   for (std::size_t w = 0; w < walls_.size(); ++w)
@@ -240,6 +241,7 @@ void World::sort_keys() {
 }
 
 void World::rebuild_neighbours() {
+  sync_pairs(); // the new list keeps the shear of the pairs in both
   grid_.build(p_.x, p_.z, p_.radius, p_.id, 2.0 * max_radius_ + config_.skin);
   // Candidates by bands of cell rows in parallel, then sorted together (sort_keys(); the
   // sorted list does not depend on how the rows were split).
@@ -263,27 +265,107 @@ void World::rebuild_neighbours() {
       forget_separated(p_.state(), list.subrange(b, e));
     });
   }
-  // The incidence lists and the positions at this build, beside the walls' lists.
-#pragma omp parallel sections if (p_.size() > chunk)
-  {
-#pragma omp section
-    {
-      pair_incidence(pairs_.first(), pairs_.second(), p_.size(), incidence_start_, slot_of_);
-      x_built_ = p_.x;
-      z_built_ = p_.z;
-      y_built_ = p_.y;
-    }
-#pragma omp section
-    rebuild_wall_lists();
-  }
+  shares_valid_ = false;
+  // The positions at this build (beside the walls' lists).
+  x_built_.resize(p_.size()), z_built_.resize(p_.size()), y_built_.resize(p_.y.size());
+  rebuild_wall_lists([&](std::size_t b, std::size_t e) {
+    std::copy(p_.x.begin() + std::ptrdiff_t(b), p_.x.begin() + std::ptrdiff_t(e),
+              x_built_.begin() + std::ptrdiff_t(b));
+    std::copy(p_.z.begin() + std::ptrdiff_t(b), p_.z.begin() + std::ptrdiff_t(e),
+              z_built_.begin() + std::ptrdiff_t(b));
+    if (p_.spatial)
+      std::copy(p_.y.begin() + std::ptrdiff_t(b), p_.y.begin() + std::ptrdiff_t(e),
+                y_built_.begin() + std::ptrdiff_t(b));
+  });
   force_rebuild_ = false;
 }
 
+template <class F> void World::rebuild_wall_lists(F also) {
+  // Each thread lists its range of particles for every wall; the lists are joined in range
+  // order (ascending indices, as one pass would list them).
+  const std::size_t nw = walls_.size(), nt = p_.size() > chunk ? range_count() : 1;
+  wall_near_.resize(nw);
+  wall_parts_.resize(nt * nw);
+  for (auto& part : wall_parts_) part.clear();
+  const auto state = p_.state();
+  for_ranges_indexed(p_.size(), [&](std::size_t t, std::size_t b, std::size_t e) {
+    for (std::size_t w = 0; w < nw; ++w) {
+      auto& part = wall_parts_[t * nw + w];
+      const std::span<double> out = tracked_force(w);
+      wall_near_list(walls_[w], state.sub(b, e), config_.skin, part, wall_shear(w).sub(b, e),
+                     out.empty() ? out : out.subspan(b, e - b));
+      for (auto& i : part) i += std::uint32_t(b);
+    }
+    also(b, e);
+  });
+  for (std::size_t w = 0; w < nw; ++w) {
+    wall_near_[w].clear();
+    for (std::size_t t = 0; t < nt; ++t)
+      wall_near_[w].insert(wall_near_[w].end(), wall_parts_[t * nw + w].begin(),
+                           wall_parts_[t * nw + w].end());
+  }
+}
+
 void World::rebuild_wall_lists() {
-  wall_near_.resize(walls_.size());
-  for (std::size_t w = 0; w < walls_.size(); ++w)
-    wall_near_list(walls_[w], p_.state(), config_.skin, wall_near_[w], wall_shear(w),
-                   tracked_force(w));
+  rebuild_wall_lists([](std::size_t, std::size_t) {});
+}
+
+void World::build_shares() {
+  // Each share's range of particles: even while the threads' paces are unknown, then inverse
+  // to them (the cut changes no bit, only who adds what).
+  const std::size_t nt = range_count(), n = p_.size();
+  if (share_pace_.size() != nt) share_pace_.assign(nt, 0.0);
+  bool known = true;
+  for (double p : share_pace_) known = known && p > 0.0;
+  double total = 0.0;
+  for (double p : share_pace_) total += known ? 1.0 / p : 1.0;
+  shares_.resize(nt);
+  double before = 0.0;
+  for (std::size_t t = 0; t < nt; ++t) {
+    shares_[t].lo = t == 0 ? 0 : shares_[t - 1].hi;
+    before += known ? 1.0 / share_pace_[t] : 1.0;
+    shares_[t].hi =
+        t + 1 == nt
+            ? std::uint32_t(n)
+            : std::uint32_t(std::min<double>(double(n), std::round(double(n) * before / total)));
+  }
+  const auto pi = pairs_.first(), pj = pairs_.second();
+  const auto v = pairs_.view();
+  const bool spatial = p_.spatial;
+#pragma omp parallel for schedule(static, 1) num_threads(nt)
+  for (std::size_t t = 0; t < nt; ++t) {
+    Share& s = shares_[t];
+    const Owned own{s.lo, s.hi};
+    for (auto* a : {&s.i, &s.j, &s.at}) a->clear();
+    for (auto* a : {&s.sx, &s.sz, &s.sy}) a->clear();
+    for (std::size_t k = 0; k < pi.size(); ++k) {
+      if (!own.has(pi[k]) && !own.has(pj[k])) continue;
+      s.i.push_back(pi[k]), s.j.push_back(pj[k]), s.at.push_back(std::uint32_t(k));
+      s.sx.push_back(v.sx[k]), s.sz.push_back(v.sz[k]);
+      if (spatial) s.sy.push_back(v.sy[k]);
+    }
+  }
+  shares_valid_ = true;
+  shares_ahead_ = false;
+}
+
+void World::sync_pairs() const {
+  if (!shares_ahead_) return;
+  // Each pair from the share that owns its i (a pair across two owners holds the same values
+  // in both).
+  const auto v = const_cast<ContactList&>(pairs_).view();
+  const bool spatial = p_.spatial;
+#pragma omp parallel for schedule(static, 1) num_threads(shares_.size())
+  for (std::size_t t = 0; t < shares_.size(); ++t) {
+    const Share& s = shares_[t];
+    const Owned own{s.lo, s.hi};
+    for (std::size_t k = 0; k < s.i.size(); ++k) {
+      if (!own.has(s.i[k])) continue;
+      v.sx[s.at[k]] = s.sx[k], v.sz[s.at[k]] = s.sz[k];
+      if (spatial) v.sy[s.at[k]] = s.sy[k];
+    }
+  }
+  shares_ahead_ = false;
 }
 
 std::span<double> World::tracked_force(std::size_t w) {
@@ -307,112 +389,37 @@ StepFailure World::compute_forces(bool update_shear, const Scan* scanned, bool k
     return {true, buf};
   }
   if (list_stale() || scanned->moved.load()) rebuild_neighbours();
-  // Pairs first, then the walls in scene order: the order LIGGGHTS sums them in. The pairs in
-  // two passes that threads share without changing a bit: the contact law on fixed chunks of
-  // the list, each pair writing its own results, then every particle sums its pairs' results
-  // in list order (the incidence lists), as the one-pass kernel would, and adds its walls'
-  // forces in scene order. The statistics are a count and a maximum: the same in any order.
-  const std::size_t np = pairs_.size(), n = p_.size();
+  // Pairs first, then the walls in scene order: the order LIGGGHTS sums them in. Each particle
+  // sums its pairs in list order (pair_forces()); on several threads each owns a range of
+  // particles and runs the pairs of its own (shares_), so the sums are the same additions in
+  // the same order on any number of threads. The statistics are a count and a maximum.
+  const std::size_t n = p_.size();
   const auto state = p_.state();
   const auto forces = p_.forces();
-  const auto list = pairs_.view();
   ContactStats stats;
-  // On one thread the pairs add their forces in list order themselves (pair_forces(): the
-  // same additions in the same order as the slots' sums, without the slots).
-  const bool one_pass = range_count() == 1;
-  if (one_pass) {
-    for (auto* v : {&forces.fx, &forces.fz, &forces.t, &forces.fy, &forces.tx, &forces.tz})
-      std::fill(v->begin(), v->end(), 0.0);
-    stats = config_.simd
-                ? pair_forces_simd(config_.pair_law, state, list, forces, 0, np, config_.dt,
-                                   update_shear)
-                : pair_forces(config_.pair_law, state, list, forces, config_.dt, update_shear);
-  } else {
-    if (p_.spatial)
-      slots3_.resize(2 * np);
-    else
-      slots_.resize(2 * np);
-    const PairResults res{slots_, slot_of_, slots3_};
-    // Each thread takes a contiguous run of chunks (so that a pair's shear and slots stay in
-    // one core's cache from step to step). The runs are cut so that they should take the same
-    // time: a chunk's cost is its pairs plus its contacts thrice (at the last step), and each
-    // thread's share of the cost is inverse to its seconds per unit of cost, averaged over the
-    // last steps (the list is in stable-id order, its dense and sparse parts are not spread
-    // evenly over it, and the cores of a shared machine do not run equally fast). The cut
-    // changes no bit: each pair writes its own results, and the statistics are a count and a
-    // maximum.
-    constexpr std::size_t pchunk = 256;
-    const std::size_t nchunks = (np + pchunk - 1) / pchunk;
-    if (chunk_cost_.size() != nchunks) chunk_cost_.assign(nchunks, 1.0);
-    chunk_stats_.assign(std::max<std::size_t>(nchunks, 1), ContactStats{});
-    chunk_prefix_.resize(nchunks + 1);
-    chunk_prefix_[0] = 0.0;
-    for (std::size_t c = 0; c < nchunks; ++c)
-      chunk_prefix_[c + 1] = chunk_prefix_[c] + chunk_cost_[c];
-    const std::size_t threads = range_count();
-    if (thread_pace_.size() != threads) thread_pace_.assign(threads, 0.0);
-    auto pair_chunk = [&](std::size_t c) {
-      const std::size_t b = c * pchunk, e = std::min(np, b + pchunk);
-      chunk_stats_[c] = config_.simd ? pair_results_simd(config_.pair_law, state, list, res, b, e,
-                                                         config_.dt, update_shear)
-                                     : pair_results(config_.pair_law, state, list, res, b, e,
-                                                    config_.dt, update_shear);
-    };
-#pragma omp parallel if (np > chunk)
-    {
-      const std::size_t t = std::size_t(omp_get_thread_num()),
-                        nt = std::size_t(omp_get_num_threads());
-      // Thread u's share of the cost: 1 / pace, or even while a pace is unknown.
-      bool known = true;
-      for (std::size_t u = 0; u < nt; ++u) known = known && thread_pace_[u] > 0.0;
-      double total = 0.0;
-      for (std::size_t u = 0; u < nt; ++u) total += known ? 1.0 / thread_pace_[u] : 1.0;
-      auto cut = [&](std::size_t u) { // the first chunk of thread u's run
-        double before = 0.0;
-        for (std::size_t v = 0; v < u; ++v) before += known ? 1.0 / thread_pace_[v] : 1.0;
-        const double target = chunk_prefix_[nchunks] * before / total;
-        return std::size_t(std::lower_bound(chunk_prefix_.begin(), chunk_prefix_.end(), target) -
-                           chunk_prefix_.begin());
-      };
-      const std::size_t cb = t == 0 ? 0 : cut(t), ce = t + 1 == nt ? nchunks : cut(t + 1);
-#pragma omp barrier
-      const double start = omp_get_wtime();
-      for (std::size_t c = cb; c < ce; ++c) pair_chunk(c);
-      const double seconds = omp_get_wtime() - start;
-      double cost = 0.0;
-      for (std::size_t c = cb; c < ce; ++c) {
-        const std::size_t pairs = std::min(np, (c + 1) * pchunk) - c * pchunk;
-        chunk_cost_[c] = double(pairs) + 3.0 * double(chunk_stats_[c].contacts);
-        cost += chunk_cost_[c];
-      }
-      if (cost > 0.0) {
-        const double pace = seconds / cost;
-        thread_pace_[t] = thread_pace_[t] > 0.0 ? 0.9 * thread_pace_[t] + 0.1 * pace : pace;
-      }
-    }
-    for (std::size_t c = 0; c < nchunks; ++c) merge(stats, chunk_stats_[c]);
-  }
-  range_stats_.assign(range_count(), ContactStats{});
+  const std::size_t threads = n > chunk ? range_count() : 1;
+  range_stats_.assign(threads, ContactStats{});
   const bool watching = kick_after && !std::isnan(watch_z_);
-  if (watching) range_lists_.resize(range_count());
-  for_ranges_indexed(n, [&](std::size_t t, std::size_t b, std::size_t e) {
-    if (!one_pass && p_.spatial) accumulate_pairs(incidence_start_, slots3_, forces, b, e);
-    if (!one_pass && !p_.spatial) accumulate_pairs(incidence_start_, slots_, forces, b, e);
+  if (watching) range_lists_.resize(threads);
+  auto zero = [&](std::size_t b, std::size_t e) {
+    for (auto* v : {&forces.fx, &forces.fz, &forces.t, &forces.fy, &forces.tx, &forces.tz})
+      if (!v->empty())
+        std::fill(v->begin() + std::ptrdiff_t(b), v->begin() + std::ptrdiff_t(e), 0.0);
+  };
+  // The walls of the particles [b, e), once their pairs are summed.
+  auto walls = [&](std::size_t t, std::size_t b, std::size_t e) {
     ContactStats s;
     for (std::size_t w = 0; w < walls_.size(); ++w) {
       if (config_.simd && p_.spatial && w + 1 < walls_.size() &&
           walls_[w].kind == Wall::Kind::face && walls_[w + 1].kind == Wall::Kind::face) {
         // The front and back faces in one pass over the range (faces_forces_simd()).
-        auto part = [&](const ShearView& v) {
-          return ShearView{v.x.subspan(b, e - b), v.z.subspan(b, e - b), v.y.subspan(b, e - b)};
-        };
         auto out = [&](std::size_t k) {
           const std::span<double> o = tracked_force(k);
           return o.empty() ? o : o.subspan(b, e - b);
         };
         merge(s, faces_forces_simd(config_.wall_law, walls_[w], walls_[w + 1], state.sub(b, e),
-                                   part(wall_shear(w)), part(wall_shear(w + 1)), forces.sub(b, e),
-                                   config_.dt, update_shear, out(w), out(w + 1)));
+                                   wall_shear(w).sub(b, e), wall_shear(w + 1).sub(b, e),
+                                   forces.sub(b, e), config_.dt, update_shear, out(w), out(w + 1)));
         ++w;
         continue;
       }
@@ -428,19 +435,57 @@ StepFailure World::compute_forces(bool update_shear, const Scan* scanned, bool k
                             : wall_forces(config_.wall_law, walls_[w], state, part, wall_shear(w),
                                           forces, config_.dt, update_shear, ox));
     }
-    range_stats_[t] = s;
-    if (kick_after) {
-      // The step's last kick, on forces that are complete for this range; and the particles
-      // below the watched height (the kick moves none).
-      advance(state, forces, b, e, false);
-      if (watching) {
-        auto& l = range_lists_[t];
-        l.clear();
-        for (std::size_t i = b; i < e; ++i)
-          if (p_.z[i] < watch_z_) l.push_back(std::uint32_t(i));
-      }
+    merge(range_stats_[t], s);
+  };
+  // The step's last kick, on forces that are complete for this range (and once no pair reads
+  // these velocities any more); and the particles below the watched height (the kick moves
+  // none).
+  auto kick_range = [&](std::size_t t, std::size_t b, std::size_t e) {
+    if (!kick_after) return;
+    advance(state, forces, b, e, false);
+    if (watching) {
+      auto& l = range_lists_[t];
+      l.clear();
+      for (std::size_t i = b; i < e; ++i)
+        if (p_.z[i] < watch_z_) l.push_back(std::uint32_t(i));
     }
-  });
+  };
+  if (threads == 1) {
+    sync_pairs();
+    zero(0, n);
+    const auto list = pairs_.view();
+    range_stats_[0] =
+        config_.simd ? pair_forces_simd(config_.pair_law, state, list, forces, 0, pairs_.size(),
+                                        config_.dt, update_shear)
+                     : pair_forces(config_.pair_law, state, list, forces, config_.dt, update_shear);
+    walls(0, 0, n);
+    kick_range(0, 0, n);
+  } else {
+    if (!shares_valid_ || shares_.size() != threads) build_shares();
+    shares_ahead_ = true;
+#pragma omp parallel num_threads(threads)
+    {
+#pragma omp for schedule(static, 1)
+      for (std::size_t t = 0; t < threads; ++t) {
+        const double start = omp_get_wtime();
+        Share& sh = shares_[t];
+        zero(sh.lo, sh.hi);
+        const Owned own{sh.lo, sh.hi};
+        range_stats_[t] = config_.simd
+                              ? pair_forces_simd(config_.pair_law, state, sh.view(), forces, 0,
+                                                 sh.i.size(), config_.dt, update_shear, own)
+                              : pair_forces(config_.pair_law, state, sh.view(), forces, config_.dt,
+                                            update_shear, own);
+        walls(t, sh.lo, sh.hi);
+        if (sh.hi > sh.lo) {
+          const double pace = (omp_get_wtime() - start) / double(sh.hi - sh.lo);
+          share_pace_[t] = share_pace_[t] > 0.0 ? 0.9 * share_pace_[t] + 0.1 * pace : pace;
+        }
+      }
+#pragma omp for schedule(static, 1)
+      for (std::size_t t = 0; t < threads; ++t) kick_range(t, shares_[t].lo, shares_[t].hi);
+    }
+  }
   for (const auto& s : range_stats_) merge(stats, s);
   if (watching) {
     watched_.clear();
@@ -501,6 +546,8 @@ StepFailure World::step() {
 
 void World::permute(std::span<const std::uint32_t> order) {
   ++version_;
+  sync_pairs();
+  shares_valid_ = false; // memory indices change
   p_.permute(order);
   auto apply = [&](std::vector<double>& v) {
     std::vector<double> out(v.size());
@@ -516,7 +563,6 @@ void World::permute(std::span<const std::uint32_t> order) {
   if (p_.spatial && y_built_.size() == order.size()) apply(y_built_);
   for (std::size_t k = 0; k < p_.size(); ++k) index_of_id_[p_.id[k]] = std::uint32_t(k);
   pairs_.remap(index_of_id_);
-  pair_incidence(pairs_.first(), pairs_.second(), p_.size(), incidence_start_, slot_of_);
   if (wall_near_.size() == walls_.size()) rebuild_wall_lists(); // memory indices changed
 }
 
@@ -576,6 +622,7 @@ void World::save(std::FILE* f) const {
   put_vec(f, p_.id);
   for (const auto* v : const_cast<Particles&>(p_).arrays()) put_vec(f, *v);
   for (const auto* v : {&x_built_, &z_built_, &y_built_}) put_vec(f, *v);
+  sync_pairs();
   pairs_.save(f);
   const std::uint64_t nw = walls_.size();
   std::fwrite(&nw, sizeof nw, 1, f);
@@ -612,7 +659,7 @@ void World::load(std::FILE* f) {
   for (double r : p_.radius) max_radius_ = std::max(max_radius_, r);
   index_ids();
   pairs_.remap(index_of_id_);
-  pair_incidence(pairs_.first(), pairs_.second(), p_.size(), incidence_start_, slot_of_);
+  shares_valid_ = false, shares_ahead_ = false;
   for (auto& v : wfx_) v.assign(p_.size(), 0.0);
   // Not saved: rebuilt from the positions (valid until the next rebuild, see
   // wall_near_list); only particles out of reach, whose wall shear is already zero, are left out.
@@ -620,6 +667,7 @@ void World::load(std::FILE* f) {
 }
 
 void World::clear_shear_history() {
+  shares_valid_ = false, shares_ahead_ = false; // rebuilt from the cleared list
   auto v = pairs_.view();
   std::fill(v.sx.begin(), v.sx.end(), 0.0);
   std::fill(v.sz.begin(), v.sz.end(), 0.0);

@@ -82,7 +82,10 @@ public:
   double time() const { return double(step_) * config_.dt; }
   std::uint64_t contacts() const { return contacts_; }
   double max_overlap_ratio() const { return max_overlap_; }
-  const ContactList& pairs() const { return pairs_; }
+  const ContactList& pairs() const {
+    sync_pairs();
+    return pairs_;
+  }
   // Forgets every tangential history (tests use it to show that the history matters).
   void clear_shear_history();
 
@@ -111,9 +114,12 @@ public:
 
 private:
   void rebuild_neighbours();
-  void sort_keys();                                  // band_keys_ into keys_, sorted
-  void rebuild_wall_lists();                         // the particles within reach of each wall
-  std::span<double> tracked_force(std::size_t wall); // wfx_ of a tracked wall, else empty
+  void sort_keys();          // band_keys_ into keys_, sorted
+  void rebuild_wall_lists(); // the particles within reach of each wall
+  // The same, and also(begin, end) on each thread's range of particles.
+  template <class F> void rebuild_wall_lists(F also);
+  std::vector<std::vector<std::uint32_t>> wall_parts_; // per thread and wall
+  std::span<double> tracked_force(std::size_t wall);   // wfx_ of a tracked wall, else empty
   // Kick (and drift) the particles [b, e) (SIMD or scalar, as config.simd).
   void advance(const ParticleState& s, const ParticleForces& f, std::size_t b, std::size_t e,
                bool drift_too);
@@ -178,12 +184,25 @@ private:
     return {wsx_[w], wsz_[w], p_.spatial ? std::span<double>(wsy_[w]) : std::span<double>()};
   }
   std::vector<std::vector<std::uint32_t>> wall_near_; // per wall: particles within reach
-  // The two-pass pair forces: per-pair results, each particle's pairs, per-chunk statistics.
-  static constexpr std::size_t chunk = 1024; // fixed: results do not depend on the threads
-  std::vector<PairSlot> slots_;              // per pair side, in particle order
-  std::vector<PairSlot3> slots3_;            // the same, quasi-2D
-  std::vector<std::uint32_t> incidence_start_, slot_of_; // each particle's slots; pairs'
-  std::vector<ContactStats> chunk_stats_, range_stats_;
+  static constexpr std::size_t chunk = 1024;          // fixed: results do not depend on the threads
+  // The pairs by owner, when threads share the force evaluation: share t owns the particles
+  // [lo, hi) (memory order) and runs, in list order, every pair that has a particle of its
+  // own, with its own copy of the pair's shear, adding forces to its own particles only. Each
+  // particle thus sums its pairs in list order, as on one thread, with no sums after. A pair
+  // across two owners runs in both, from the same values to the same values.
+  struct Share {
+    std::uint32_t lo = 0, hi = 0;
+    std::vector<std::uint32_t> i, j, at; // at: the pair's index in pairs_
+    std::vector<double> sx, sz, sy;      // sy: quasi-2D only
+    PairListView view() { return {i, j, sx, sz, sy}; }
+  };
+  std::vector<Share> shares_;
+  bool shares_valid_ = false;         // built from pairs_ as it is now
+  mutable bool shares_ahead_ = false; // their shear is newer than pairs_'
+  std::vector<double> share_pace_;    // seconds per owned particle, by share (averaged)
+  void build_shares();
+  void sync_pairs() const; // pairs_' shear from the shares, where they are ahead
+  std::vector<ContactStats> range_stats_;
   mutable std::vector<double> block_sums_;                      // kinetic_energy()
   mutable std::vector<std::vector<std::uint32_t>> range_lists_; // below()
   // Bumped by every step and every change of the positions: below()'s list from the last step
@@ -191,8 +210,6 @@ private:
   std::uint64_t version_ = 0, watched_version_ = ~std::uint64_t(0);
   double watch_z_ = std::numeric_limits<double>::quiet_NaN();
   std::vector<std::uint32_t> watched_;
-  std::vector<double> chunk_cost_, chunk_prefix_; // the pair chunks: cost at the last step
-  std::vector<double> thread_pace_; // seconds per unit of pair cost, by thread (averaged)
   std::vector<std::vector<std::uint64_t>> band_keys_;  // candidate keys per band of cell rows
   std::vector<std::uint32_t> sort_count_, sort_start_; // sort_keys()
   std::vector<std::size_t> tracked_;

@@ -135,14 +135,15 @@ template <bool S> void count(ContactStats& stats, const PairEval<S>& e) {
 
 template <bool S>
 ContactStats pair_forces_t(const ContactLaw& law, const ParticleState& p, PairListView list,
-                           const ParticleForces& f, double dt, bool update_shear) {
+                           const ParticleForces& f, double dt, bool update_shear, Owned own) {
   ContactStats stats;
   for (std::size_t k = 0; k < list.i.size(); ++k) {
     const PairEval<S> e = evaluate_pair<S>(law, p, list, k, dt, update_shear);
     if (!e.touching) continue;
-    add<S>(f, list.i[k], e.force, e.ti);
-    add<S>(f, list.j[k], -e.force, e.tj);
-    count(stats, e);
+    const bool owns_i = own.has(list.i[k]);
+    if (owns_i) add<S>(f, list.i[k], e.force, e.ti);
+    if (own.has(list.j[k])) add<S>(f, list.j[k], -e.force, e.tj);
+    if (owns_i) count(stats, e);
   }
   return stats;
 }
@@ -232,9 +233,9 @@ template <bool S> double shear_sq(const ShearView& s, std::size_t i) {
 } // namespace
 
 ContactStats pair_forces(const ContactLaw& law, const ParticleState& p, PairListView list,
-                         const ParticleForces& f, double dt, bool update_shear) {
-  return p.spatial() ? pair_forces_t<true>(law, p, list, f, dt, update_shear)
-                     : pair_forces_t<false>(law, p, list, f, dt, update_shear);
+                         const ParticleForces& f, double dt, bool update_shear, Owned own) {
+  return p.spatial() ? pair_forces_t<true>(law, p, list, f, dt, update_shear, own)
+                     : pair_forces_t<false>(law, p, list, f, dt, update_shear, own);
 }
 
 ContactStats pair_results(const ContactLaw& law, const ParticleState& p, PairListView list,

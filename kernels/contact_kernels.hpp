@@ -14,8 +14,11 @@ namespace silo {
 // Adds the pair contact forces of every overlapping candidate to f, in list order (the list is
 // sorted by stable particle ids, so each particle sums its forces in an order that does not
 // depend on memory layout). Zeroes the shear of candidates that do not overlap.
+// With own: the forces go to the owned particles only, and a pair counts in the statistics
+// only when its i is owned (threads that share the particles each run the pairs of their own,
+// a pair across two owners in both: each pair counts once; the deepest overlap is a maximum).
 ContactStats pair_forces(const ContactLaw& law, const ParticleState& p, PairListView list,
-                         const ParticleForces& f, double dt, bool update_shear);
+                         const ParticleForces& f, double dt, bool update_shear, Owned own = {});
 
 // The contact law on the pairs [begin, end) of the list, without adding the forces: each
 // side of each pair goes to its slot, where its particle's sum will read it (the two-pass form
@@ -54,6 +57,9 @@ void accumulate_pairs(std::span<const std::uint32_t> start, std::span<const Pair
 // One wall's per-particle shear history (y: quasi-2D only).
 struct ShearView {
   std::span<double> x, z, y = {};
+  ShearView sub(std::size_t b, std::size_t e) const { // the particles [b, e)
+    return {x.subspan(b, e - b), z.subspan(b, e - b), y.empty() ? y : y.subspan(b, e - b)};
+  }
 };
 
 // Zeroes the shear of every candidate pair that does not overlap (done at each rebuild; it

@@ -36,6 +36,8 @@ struct PairBatchArgs {
   // pair_forces() adds them, instead of written to slots (slots and slot_of unused).
   double *fx = nullptr, *fz = nullptr, *t = nullptr;
   double *fy = nullptr, *tx = nullptr, *tz = nullptr; // quasi-2D
+  // One pass: the owned particles (Owned's begin, and end - begin), as pair_forces()' own.
+  std::uint32_t own_begin = 0, own_span = UINT32_MAX;
 };
 
 // A front or back wall of the quasi-2D model against the particles near it (Wall::Kind::face;
@@ -180,10 +182,10 @@ ContactStats pair_results_simd(const ContactLaw& law, const ParticleState& p, Pa
                                bool update_shear);
 
 // pair_forces() on the pairs [begin, end) on the best instruction set: the forces added to f
-// in list order (one thread: no slots, no sums after), bit for bit.
+// in list order (to the owned particles only), bit for bit.
 ContactStats pair_forces_simd(const ContactLaw& law, const ParticleState& p, PairListView list,
                               const ParticleForces& f, std::size_t begin, std::size_t end,
-                              double dt, bool update_shear);
+                              double dt, bool update_shear, Owned own = {});
 
 // The instruction set pair_forces_simd() uses on this machine: "avx512f", "avx2" or "sse2".
 std::string simd_arch();

@@ -62,6 +62,7 @@ ContactStats pair_batches(const ContactLaw& law, const PairBatchArgs& a) {
     if constexpr (S) a.sy[k] = 0.0;
   };
   const bool one_pass = a.fx != nullptr;
+  const bool all_owned = a.own_begin == 0 && a.own_span == UINT32_MAX;
   auto apart = [&](std::size_t k) { // zero slots (none in one pass); the shear forgotten or kept
     if constexpr (S) {
       if (!one_pass) a.slots3[a.slot_of[2 * k]] = {}, a.slots3[a.slot_of[2 * k + 1]] = {};
@@ -144,14 +145,28 @@ ContactStats pair_batches(const ContactLaw& law, const PairBatchArgs& a) {
     if (one_pass) {
       // pair_forces()' additions, lane by lane in list order (a lane apart adds zeros, which
       // leave a sum that started at +0 unchanged: contact_kernels.hpp).
-      for (std::size_t l = 0; l < W; ++l) {
-        const std::uint32_t i = pi[l], j = pj[l];
+      auto add_i = [&](std::size_t l) {
+        const std::uint32_t i = pi[l];
         a.fx[i] += ofx[l], a.fz[i] += ofz[l];
         if constexpr (S) a.fy[i] += ofy[l], a.tx[i] += otxi[l], a.tz[i] += otzi[l];
         a.t[i] += oti[l];
+      };
+      auto add_j = [&](std::size_t l) {
+        const std::uint32_t j = pj[l];
         a.fx[j] += -ofx[l], a.fz[j] += -ofz[l];
         if constexpr (S) a.fy[j] += -ofy[l], a.tx[j] += otxj[l], a.tz[j] += otzj[l];
         a.t[j] += otj[l];
+      };
+      if (all_owned) {
+        for (std::size_t l = 0; l < W; ++l) add_i(l), add_j(l);
+        continue;
+      }
+      // Owned particles only; a pair whose i another owner has counts there.
+      for (std::size_t l = 0; l < W; ++l) {
+        const bool owns_i = pi[l] - a.own_begin < a.own_span;
+        if (owns_i) add_i(l);
+        if (pj[l] - a.own_begin < a.own_span) add_j(l);
+        stats.contacts -= in[l] && !owns_i;
       }
       continue;
     }

@@ -44,6 +44,13 @@ struct PairListView {
   }
 };
 
+// The particles a pass owns, by memory index [begin, end): it adds forces to them only (the
+// pair kernels' one-pass form, when threads share the particles). All of them by default.
+struct Owned {
+  std::uint32_t begin = 0, end = UINT32_MAX;
+  bool has(std::uint32_t q) const { return q - begin < end - begin; }
+};
+
 // A wall: a one-sided infinite line through p with unit normal n (particles live on the side
 // n points to), or a segment a-b whose ends are contact points. In the quasi-2D model both
 // extend along y (a plane containing the y direction; a strip whose ends are edge lines), and

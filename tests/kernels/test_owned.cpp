@@ -1,0 +1,124 @@
+// Threads that share the pair forces by owner (World's shares): each owner runs, in list
+// order, every pair with a particle of its own and adds forces to its own particles only.
+// Against the one-pass kernel over the whole list, on a compressed cluster where every
+// particle has several contacts: the same force bits for every particle, the same shear in
+// every copy of a pair, every contact counted once and the same deepest overlap, for the
+// scalar and the SIMD kernels, with owners of uneven sizes.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <numeric>
+#include <random>
+#include <vector>
+
+#include "contact_kernels.hpp"
+#include "material.hpp"
+#include "pair_kernel_simd.hpp"
+
+using namespace silo;
+
+namespace {
+
+struct Cluster {
+  std::vector<double> x, z, vx, vz, w, r, m;
+  std::vector<std::uint32_t> i, j; // candidates, in a list order unrelated to memory order
+  std::vector<double> sx, sz;
+  ParticleState state() { return {x, z, vx, vz, w, r, m}; }
+};
+
+// A jittered triangular lattice pressed 2 % closer than touching, its particles in shuffled
+// memory order; candidates within a skin, sorted by a random "stable id" of each particle.
+Cluster make_cluster(std::uint64_t seed) {
+  std::mt19937_64 g(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  Cluster c;
+  const double d = 1e-3, a = 0.98 * d;
+  const std::size_t rows = 20, cols = 25, n = rows * cols;
+  std::vector<std::uint32_t> slot(n);
+  std::iota(slot.begin(), slot.end(), 0u);
+  std::shuffle(slot.begin(), slot.end(), g); // memory index of lattice site k
+  c.x.resize(n), c.z.resize(n), c.vx.resize(n), c.vz.resize(n), c.w.resize(n), c.r.resize(n),
+      c.m.resize(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t q = slot[k], row = k / cols, col = k % cols;
+    c.x[q] = double(col) * a + (row % 2 ? 0.5 * a : 0.0) + 0.02 * d * (u(g) - 0.5);
+    c.z[q] = double(row) * a * std::sqrt(3.0) / 2 + 0.02 * d * (u(g) - 0.5);
+    c.r[q] = 0.5 * d * (0.98 + 0.04 * u(g));
+    c.m[q] = sphere_mass(c.r[q], 2500.0);
+    c.vx[q] = 0.2 * (u(g) - 0.5), c.vz[q] = 0.2 * (u(g) - 0.5), c.w[q] = 400 * (u(g) - 0.5);
+  }
+  std::vector<std::uint32_t> id(n);
+  std::iota(id.begin(), id.end(), 0u);
+  std::shuffle(id.begin(), id.end(), g);
+  std::vector<std::uint64_t> keys;
+  std::vector<std::uint32_t> of_id(n);
+  for (std::uint32_t q = 0; q < n; ++q) of_id[id[q]] = q;
+  for (std::uint32_t p = 0; p < n; ++p)
+    for (std::uint32_t q = p + 1; q < n; ++q) {
+      const double dx = c.x[p] - c.x[q], dz = c.z[p] - c.z[q], reach = c.r[p] + c.r[q] + 0.1 * d;
+      if (dx * dx + dz * dz < reach * reach)
+        keys.push_back(std::uint64_t(std::min(id[p], id[q])) << 32 | std::max(id[p], id[q]));
+    }
+  std::sort(keys.begin(), keys.end());
+  for (const std::uint64_t k : keys) {
+    c.i.push_back(of_id[k >> 32]), c.j.push_back(of_id[k & 0xffffffffu]);
+    const double s = u(g) < 0.3 ? 0.0 : 1e-5 * u(g);
+    c.sx.push_back(s * (u(g) - 0.5)), c.sz.push_back(s * (u(g) - 0.5));
+  }
+  return c;
+}
+
+} // namespace
+
+TEST_CASE("owned ranges: each particle's pair forces bit for bit those of one pass",
+          "[kernels][simd][threads]") {
+  const Cluster base = make_cluster(11);
+  const std::size_t n = base.x.size();
+  const ContactLaw law = mix(Material{}, Material{});
+  const double dt = 1e-5;
+  // The reference: one pass over the whole list.
+  Cluster ref = base;
+  std::vector<double> fx(n, 0.0), fz(n, 0.0), t(n, 0.0);
+  const ContactStats rs = pair_forces(law, ref.state(), {ref.i, ref.j, ref.sx, ref.sz},
+                                      ParticleForces{fx, fz, t}, dt, true);
+  REQUIRE(rs.contacts > 2 * n); // a pressed cluster: about three contacts per particle
+  for (const std::vector<std::uint32_t>& cuts :
+       {std::vector<std::uint32_t>{0, 250, 500}, std::vector<std::uint32_t>{0, 37, 300, 500},
+        std::vector<std::uint32_t>{0, 1, 499, 500}})
+    for (const bool simd : {false, true}) {
+      Cluster c = base;
+      std::vector<double> gx(n, 0.0), gz(n, 0.0), gt(n, 0.0);
+      ContactStats total;
+      bool shear_same = true;
+      std::size_t copies = 0;
+      for (std::size_t o = 0; o + 1 < cuts.size(); ++o) {
+        const Owned own{cuts[o], cuts[o + 1]};
+        // This owner's pairs, in list order, with their own copy of the shear.
+        std::vector<std::uint32_t> si, sj, at;
+        std::vector<double> ssx, ssz;
+        for (std::size_t k = 0; k < c.i.size(); ++k)
+          if (own.has(c.i[k]) || own.has(c.j[k]))
+            si.push_back(c.i[k]), sj.push_back(c.j[k]), at.push_back(std::uint32_t(k)),
+                ssx.push_back(c.sx[k]), ssz.push_back(c.sz[k]);
+        copies += si.size();
+        const PairListView list{si, sj, ssx, ssz};
+        const ParticleForces f{gx, gz, gt};
+        merge(total, simd ? pair_forces_simd(law, c.state(), list, f, 0, si.size(), dt, true, own)
+                          : pair_forces(law, c.state(), list, f, dt, true, own));
+        for (std::size_t k = 0; k < si.size(); ++k)
+          shear_same = shear_same && std::memcmp(&ssx[k], &ref.sx[at[k]], 8) == 0 &&
+                       std::memcmp(&ssz[k], &ref.sz[at[k]], 8) == 0;
+      }
+      INFO((simd ? "SIMD" : "scalar")
+           << ", " << cuts.size() - 1 << " owners, first cut " << cuts[1]);
+      CHECK(copies > c.i.size()); // pairs across owners ran in both
+      CHECK(std::memcmp(gx.data(), fx.data(), n * 8) == 0);
+      CHECK(std::memcmp(gz.data(), fz.data(), n * 8) == 0);
+      CHECK(std::memcmp(gt.data(), t.data(), n * 8) == 0);
+      CHECK(shear_same);
+      CHECK(total.contacts == rs.contacts);
+      CHECK(total.max_overlap_ratio == rs.max_overlap_ratio);
+    }
+}
