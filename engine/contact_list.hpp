@@ -26,6 +26,7 @@ public:
   void save(std::FILE* f) const;
   void load(std::FILE* f); // call remap() afterwards
   std::size_t size() const { return key_.size(); }
+  std::span<const std::uint64_t> keys() const { return key_; }
   std::span<const std::uint32_t> first() const { return i_; } // memory indices
   std::span<const std::uint32_t> second() const { return j_; }
 

@@ -242,6 +242,7 @@ void World::sort_keys() {
 
 void World::rebuild_neighbours() {
   sync_pairs(); // the new list keeps the shear of the pairs in both
+  placed_.clear();
   grid_.build(p_.x, p_.z, p_.radius, p_.id, 2.0 * max_radius_ + config_.skin);
   // Candidates by bands of cell rows in parallel, then sorted together (sort_keys(); the
   // sorted list does not depend on how the rows were split).
@@ -374,118 +375,93 @@ std::span<double> World::tracked_force(std::size_t w) {
   return {};
 }
 
-StepFailure World::compute_forces(bool update_shear, const Scan* scanned, bool kick_after) {
-  Scan here;
-  if (!scanned) {
-    for_ranges(p_.size(), [&](std::size_t b, std::size_t e) { scan(b, e, here); });
-    scanned = &here;
-  }
-  if (scanned->bad.load()) {
-    std::size_t i = 0;
-    while (finite(i)) ++i; // the first one, whatever the threads
-    char buf[200];
-    std::snprintf(buf, sizeof buf, "particle %u has a non-finite position or velocity at step %llu",
-                  p_.id[i], (unsigned long long)step_);
-    return {true, buf};
-  }
-  if (list_stale() || scanned->moved.load()) rebuild_neighbours();
-  // Pairs first, then the walls in scene order: the order LIGGGHTS sums them in. Each particle
-  // sums its pairs in list order (pair_forces()); on several threads each owns a range of
-  // particles and runs the pairs of its own (shares_), so the sums are the same additions in
-  // the same order on any number of threads. The statistics are a count and a maximum.
-  const std::size_t n = p_.size();
-  const auto state = p_.state();
-  const auto forces = p_.forces();
-  ContactStats stats;
-  const std::size_t threads = n > chunk ? range_count() : 1;
+std::size_t World::pass_threads() const {
+  return p_.size() > chunk ? range_count() : 1;
+}
+
+bool World::begin_pass(std::size_t threads, bool kick_after) {
   range_stats_.assign(threads, ContactStats{});
   const bool watching = kick_after && !std::isnan(watch_z_);
   if (watching) range_lists_.resize(threads);
-  auto zero = [&](std::size_t b, std::size_t e) {
+  return watching;
+}
+
+void World::range_walls(std::size_t t, std::size_t b, std::size_t e, bool update_shear) {
+  const auto state = p_.state();
+  const auto forces = p_.forces();
+  ContactStats s;
+  for (std::size_t w = 0; w < walls_.size(); ++w) {
+    if (config_.simd && p_.spatial && w + 1 < walls_.size() && walls_[w].kind == Wall::Kind::face &&
+        walls_[w + 1].kind == Wall::Kind::face) {
+      // The front and back faces in one pass over the range (faces_forces_simd()).
+      auto out = [&](std::size_t k) {
+        const std::span<double> o = tracked_force(k);
+        return o.empty() ? o : o.subspan(b, e - b);
+      };
+      merge(s, faces_forces_simd(config_.wall_law, walls_[w], walls_[w + 1], state.sub(b, e),
+                                 wall_shear(w).sub(b, e), wall_shear(w + 1).sub(b, e),
+                                 forces.sub(b, e), config_.dt, update_shear, out(w), out(w + 1)));
+      ++w;
+      continue;
+    }
+    // This range's part of the wall's list (which is in memory order).
+    const std::span<const std::uint32_t> near = wall_near_[w];
+    const auto lo = std::lower_bound(near.begin(), near.end(), std::uint32_t(b));
+    const auto hi = std::lower_bound(lo, near.end(), std::uint32_t(e));
+    const auto part = near.subspan(std::size_t(lo - near.begin()), std::size_t(hi - lo));
+    if (part.empty()) continue;
+    const std::span<double> ox = tracked_force(w);
+    merge(s, config_.simd ? wall_forces_simd(config_.wall_law, walls_[w], state, part,
+                                             wall_shear(w), forces, config_.dt, update_shear, ox)
+                          : wall_forces(config_.wall_law, walls_[w], state, part, wall_shear(w),
+                                        forces, config_.dt, update_shear, ox));
+  }
+  merge(range_stats_[t], s);
+}
+
+void World::range_kick(std::size_t t, std::size_t b, std::size_t e, bool watching) {
+  // The step's last kick, on forces that are complete for this range; and the particles below
+  // the watched height (the kick moves none).
+  advance(p_.state(), p_.forces(), b, e, false);
+  if (watching) {
+    auto& l = range_lists_[t];
+    l.clear();
+    for (std::size_t i = b; i < e; ++i)
+      if (p_.z[i] < watch_z_) l.push_back(std::uint32_t(i));
+  }
+}
+
+void World::owned_forces(bool update_shear, bool kick_after, bool watching) {
+  // Called by every thread of a team (orphaned work-sharing; a thread may take several shares).
+  const auto state = p_.state();
+  const auto forces = p_.forces();
+  const std::size_t threads = shares_.size();
+#pragma omp for schedule(static, 1)
+  for (std::size_t t = 0; t < threads; ++t) {
+    const double start = omp_get_wtime();
+    Share& sh = shares_[t];
     for (auto* v : {&forces.fx, &forces.fz, &forces.t, &forces.fy, &forces.tx, &forces.tz})
-      if (!v->empty())
-        std::fill(v->begin() + std::ptrdiff_t(b), v->begin() + std::ptrdiff_t(e), 0.0);
-  };
-  // The walls of the particles [b, e), once their pairs are summed.
-  auto walls = [&](std::size_t t, std::size_t b, std::size_t e) {
-    ContactStats s;
-    for (std::size_t w = 0; w < walls_.size(); ++w) {
-      if (config_.simd && p_.spatial && w + 1 < walls_.size() &&
-          walls_[w].kind == Wall::Kind::face && walls_[w + 1].kind == Wall::Kind::face) {
-        // The front and back faces in one pass over the range (faces_forces_simd()).
-        auto out = [&](std::size_t k) {
-          const std::span<double> o = tracked_force(k);
-          return o.empty() ? o : o.subspan(b, e - b);
-        };
-        merge(s, faces_forces_simd(config_.wall_law, walls_[w], walls_[w + 1], state.sub(b, e),
-                                   wall_shear(w).sub(b, e), wall_shear(w + 1).sub(b, e),
-                                   forces.sub(b, e), config_.dt, update_shear, out(w), out(w + 1)));
-        ++w;
-        continue;
-      }
-      // This range's part of the wall's list (which is in memory order).
-      const std::span<const std::uint32_t> near = wall_near_[w];
-      const auto lo = std::lower_bound(near.begin(), near.end(), std::uint32_t(b));
-      const auto hi = std::lower_bound(lo, near.end(), std::uint32_t(e));
-      const auto part = near.subspan(std::size_t(lo - near.begin()), std::size_t(hi - lo));
-      if (part.empty()) continue;
-      const std::span<double> ox = tracked_force(w);
-      merge(s, config_.simd ? wall_forces_simd(config_.wall_law, walls_[w], state, part,
-                                               wall_shear(w), forces, config_.dt, update_shear, ox)
-                            : wall_forces(config_.wall_law, walls_[w], state, part, wall_shear(w),
-                                          forces, config_.dt, update_shear, ox));
-    }
-    merge(range_stats_[t], s);
-  };
-  // The step's last kick, on forces that are complete for this range (and once no pair reads
-  // these velocities any more); and the particles below the watched height (the kick moves
-  // none).
-  auto kick_range = [&](std::size_t t, std::size_t b, std::size_t e) {
-    if (!kick_after) return;
-    advance(state, forces, b, e, false);
-    if (watching) {
-      auto& l = range_lists_[t];
-      l.clear();
-      for (std::size_t i = b; i < e; ++i)
-        if (p_.z[i] < watch_z_) l.push_back(std::uint32_t(i));
-    }
-  };
-  if (threads == 1) {
-    sync_pairs();
-    zero(0, n);
-    const auto list = pairs_.view();
-    range_stats_[0] =
-        config_.simd ? pair_forces_simd(config_.pair_law, state, list, forces, 0, pairs_.size(),
-                                        config_.dt, update_shear)
-                     : pair_forces(config_.pair_law, state, list, forces, config_.dt, update_shear);
-    walls(0, 0, n);
-    kick_range(0, 0, n);
-  } else {
-    if (!shares_valid_ || shares_.size() != threads) build_shares();
-    shares_ahead_ = true;
-#pragma omp parallel num_threads(threads)
-    {
-#pragma omp for schedule(static, 1)
-      for (std::size_t t = 0; t < threads; ++t) {
-        const double start = omp_get_wtime();
-        Share& sh = shares_[t];
-        zero(sh.lo, sh.hi);
-        const Owned own{sh.lo, sh.hi};
-        range_stats_[t] = config_.simd
-                              ? pair_forces_simd(config_.pair_law, state, sh.view(), forces, 0,
-                                                 sh.i.size(), config_.dt, update_shear, own)
-                              : pair_forces(config_.pair_law, state, sh.view(), forces, config_.dt,
-                                            update_shear, own);
-        walls(t, sh.lo, sh.hi);
-        if (sh.hi > sh.lo) {
-          const double pace = (omp_get_wtime() - start) / double(sh.hi - sh.lo);
-          share_pace_[t] = share_pace_[t] > 0.0 ? 0.9 * share_pace_[t] + 0.1 * pace : pace;
-        }
-      }
-#pragma omp for schedule(static, 1)
-      for (std::size_t t = 0; t < threads; ++t) kick_range(t, shares_[t].lo, shares_[t].hi);
+      if (!v->empty()) std::fill(v->begin() + sh.lo, v->begin() + sh.hi, 0.0);
+    const Owned own{sh.lo, sh.hi};
+    merge(range_stats_[t], config_.simd
+                               ? pair_forces_simd(config_.pair_law, state, sh.view(), forces, 0,
+                                                  sh.i.size(), config_.dt, update_shear, own)
+                               : pair_forces(config_.pair_law, state, sh.view(), forces, config_.dt,
+                                             update_shear, own));
+    range_walls(t, sh.lo, sh.hi, update_shear);
+    if (sh.hi > sh.lo) {
+      const double pace = (omp_get_wtime() - start) / double(sh.hi - sh.lo);
+      share_pace_[t] = share_pace_[t] > 0.0 ? 0.9 * share_pace_[t] + 0.1 * pace : pace;
     }
   }
+  // (The barrier above: a pair across owners reads the other's velocities.)
+  if (!kick_after) return;
+#pragma omp for schedule(static, 1) nowait // the team's end waits
+  for (std::size_t t = 0; t < threads; ++t) range_kick(t, shares_[t].lo, shares_[t].hi, watching);
+}
+
+StepFailure World::end_pass(bool watching) {
+  ContactStats stats;
   for (const auto& s : range_stats_) merge(stats, s);
   if (watching) {
     watched_.clear();
@@ -504,6 +480,51 @@ StepFailure World::compute_forces(bool update_shear, const Scan* scanned, bool k
     return {true, buf};
   }
   return {};
+}
+
+StepFailure World::compute_forces(bool update_shear, const Scan* scanned, bool kick_after) {
+  Scan here;
+  if (!scanned) {
+    for_ranges(p_.size(), [&](std::size_t b, std::size_t e) { scan(b, e, here); });
+    scanned = &here;
+  }
+  if (scanned->bad.load()) {
+    std::size_t i = 0;
+    while (finite(i)) ++i; // the first one, whatever the threads
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "particle %u has a non-finite position or velocity at step %llu",
+                  p_.id[i], (unsigned long long)step_);
+    return {true, buf};
+  }
+  if (list_stale() || scanned->moved.load())
+    rebuild_neighbours();
+  else if (!placed_.empty())
+    update_placed();
+  // Pairs first, then the walls in scene order: the order LIGGGHTS sums them in. Each particle
+  // sums its pairs in list order (pair_forces()); on several threads each owns a range of
+  // particles and runs the pairs of its own (shares_), so the sums are the same additions in
+  // the same order on any number of threads. The statistics are a count and a maximum.
+  const std::size_t threads = pass_threads(), n = p_.size();
+  const bool watching = begin_pass(threads, kick_after);
+  if (threads == 1) {
+    sync_pairs();
+    const auto forces = p_.forces();
+    for (auto* v : {&forces.fx, &forces.fz, &forces.t, &forces.fy, &forces.tx, &forces.tz})
+      std::fill(v->begin(), v->end(), 0.0);
+    range_stats_[0] = config_.simd
+                          ? pair_forces_simd(config_.pair_law, p_.state(), pairs_.view(), forces, 0,
+                                             pairs_.size(), config_.dt, update_shear)
+                          : pair_forces(config_.pair_law, p_.state(), pairs_.view(), forces,
+                                        config_.dt, update_shear);
+    range_walls(0, 0, n, update_shear);
+    if (kick_after) range_kick(0, 0, n, watching);
+  } else {
+    if (!shares_valid_ || shares_.size() != threads) build_shares();
+    shares_ahead_ = true;
+#pragma omp parallel num_threads(threads)
+    owned_forces(update_shear, kick_after, watching);
+  }
+  return end_pass(watching);
 }
 
 StepFailure World::setup_forces() {
@@ -527,7 +548,7 @@ StepFailure World::step() {
   const auto f = p_.forces();
   Scan scanned;
   const Anchors at = anchors();
-  for_ranges(p_.size(), [&](std::size_t b, std::size_t e) {
+  auto drift_range = [&](std::size_t b, std::size_t e) {
     if (config_.simd) {
       record(
           integrate_simd(s.sub(b, e), f.sub(b, e), config_.gravity, config_.dt, true, at.sub(b, e)),
@@ -536,7 +557,31 @@ StepFailure World::step() {
     }
     advance(s, f, b, e, true);
     scan(b, e, scanned);
-  });
+  };
+  const std::size_t threads = pass_threads();
+  if (threads > 1 && shares_valid_ && shares_.size() == threads && placed_.empty() &&
+      !list_stale()) {
+    // The whole step in one parallel region, each thread on its own particles throughout,
+    // unless the scan calls for a rebuild (or fails): then the forces as below.
+    const bool watching = begin_pass(threads, true);
+    bool go = false;
+#pragma omp parallel num_threads(threads)
+    {
+#pragma omp for schedule(static, 1)
+      for (std::size_t t = 0; t < threads; ++t) drift_range(shares_[t].lo, shares_[t].hi);
+      // After the loop's barrier every thread reads the same scan, and decides alike.
+      const bool ok = !scanned.bad.load() && !scanned.moved.load();
+#pragma omp master
+      go = ok;
+      if (ok) owned_forces(true, true, watching);
+    }
+    ++step_;
+    ++version_;
+    shares_ahead_ = shares_ahead_ || go;
+    if (go) return end_pass(watching);
+    return compute_forces(true, &scanned, true);
+  }
+  for_ranges(p_.size(), drift_range);
   ++step_;
   ++version_;
   // The last kick goes with the forces' last pass (a failed step is never written, kicked or
@@ -595,9 +640,62 @@ void World::place(std::size_t i, Vec3 x, Vec3 v, Vec3 w) {
     wsx_[k][i] = 0.0, wsz_[k][i] = 0.0;
     if (p_.spatial) wsy_[k][i] = 0.0;
   }
-  // Its pair histories go with the forced rebuild: old partners leave the candidate list or,
-  // no longer overlapping, are zeroed by forget_separated.
-  force_rebuild_ = true;
+  // Its pairs are found again from its new place before the next force evaluation (its old
+  // ones and their histories dropped: it was placed apart from everything). With histories
+  // kept until a rebuild, a full rebuild, which zeroes the separated ones.
+  if (list_stale() || config_.pair_law.keep_shear_until_rebuild) {
+    force_rebuild_ = true;
+    return;
+  }
+  placed_.push_back(p_.id[i]);
+  x_built_[i] = x.x, z_built_[i] = x.z; // its anchor: where it is placed
+  if (p_.spatial) y_built_[i] = x.y;
+}
+
+void World::update_placed() {
+  // The list stays a neighbour list of the anchors (the positions at the last build, or at a
+  // placement): every pair within R_i + R_j + skin of each other's anchors, so no pair left out
+  // can touch before some particle moves half the skin from its anchor (the rebuild test). The
+  // pairs left out or added in excess of a full rebuild are apart and add nothing, so the
+  // forces are those a rebuild gives, bit for bit.
+  sync_pairs();
+  std::sort(placed_.begin(), placed_.end());
+  placed_.erase(std::unique(placed_.begin(), placed_.end()), placed_.end());
+  placed_mark_.assign(index_of_id_.size(), 0);
+  for (const std::uint32_t id : placed_) placed_mark_[id] = 1;
+  keys_.clear();
+  for (const std::uint64_t k : pairs_.keys())
+    if (!placed_mark_[k >> 32] && !placed_mark_[k & 0xffffffffu]) keys_.push_back(k);
+  added_keys_.clear();
+  const std::size_t n = p_.size();
+  for (const std::uint32_t q : placed_) {
+    const std::size_t i = index_of_id_[q];
+    const double xi = x_built_[i], zi = z_built_[i], ri = p_.radius[i];
+    for (std::size_t o = 0; o < n; ++o) {
+      const std::uint32_t id = p_.id[o];
+      if (o == i || (placed_mark_[id] && id < q)) continue; // two placed: found from the lower
+      const double dx = xi - x_built_[o], dz = zi - z_built_[o];
+      const double cut = ri + p_.radius[o] + config_.skin; // as CellGrid::candidate_pairs
+      if (dx * dx + dz * dz < cut * cut) added_keys_.push_back(pair_key(q, id));
+    }
+    // Its walls: every one within reach of its anchor (it may stay in the others' lists,
+    // where it gets zero shear and force while apart).
+    for (std::size_t w = 0; w < walls_.size(); ++w) {
+      const double r = p_.spatial ? wall_contact(walls_[w], Vec3{xi, y_built_[i], zi}).r
+                                  : wall_contact(walls_[w], Vec2{xi, zi}).r;
+      if (!within_reach(r, ri, config_.skin)) continue;
+      auto& near = wall_near_[w];
+      const auto at = std::lower_bound(near.begin(), near.end(), std::uint32_t(i));
+      if (at == near.end() || *at != i) near.insert(at, std::uint32_t(i));
+    }
+  }
+  std::sort(added_keys_.begin(), added_keys_.end());
+  const std::size_t kept = keys_.size();
+  keys_.insert(keys_.end(), added_keys_.begin(), added_keys_.end());
+  std::inplace_merge(keys_.begin(), keys_.begin() + std::ptrdiff_t(kept), keys_.end());
+  pairs_.rebuild(keys_, index_of_id_, p_.spatial);
+  shares_valid_ = false;
+  placed_.clear();
 }
 
 void World::set_walls(std::vector<Wall> walls) {
@@ -629,7 +727,8 @@ void World::save(std::FILE* f) const {
   for (const auto& w : walls_) std::fwrite(&w, sizeof w, 1, f);
   for (std::size_t k = 0; k < walls_.size(); ++k)
     put_vec(f, wsx_[k]), put_vec(f, wsz_[k]), put_vec(f, wsy_[k]);
-  const std::uint64_t meta[2] = {step_, force_rebuild_ ? 1u : 0u};
+  // Particles placed since the last update: a rebuild after loading finds their pairs.
+  const std::uint64_t meta[2] = {step_, force_rebuild_ || !placed_.empty() ? 1u : 0u};
   std::fwrite(meta, sizeof meta, 1, f);
 }
 
@@ -655,6 +754,7 @@ void World::load(std::FILE* f) {
   if (std::fread(meta, sizeof meta, 1, f) != 1)
     throw std::runtime_error("the state file is truncated");
   step_ = meta[0], force_rebuild_ = meta[1] != 0;
+  placed_.clear();
   max_radius_ = 0.0;
   for (double r : p_.radius) max_radius_ = std::max(max_radius_, r);
   index_ids();

@@ -201,6 +201,22 @@ private:
   mutable bool shares_ahead_ = false; // their shear is newer than pairs_'
   std::vector<double> share_pace_;    // seconds per owned particle, by share (averaged)
   void build_shares();
+  // The force evaluation's parts: the threads it runs on; the statistics and watch lists set
+  // up (returns whether the particles below the watched height are listed); one range's walls;
+  // one range's last kick; the owners' pairs, walls and kick (by every thread of a team); the
+  // statistics joined and checked.
+  std::size_t pass_threads() const;
+  bool begin_pass(std::size_t threads, bool kick_after);
+  void range_walls(std::size_t t, std::size_t b, std::size_t e, bool update_shear);
+  void range_kick(std::size_t t, std::size_t b, std::size_t e, bool watching);
+  void owned_forces(bool update_shear, bool kick_after, bool watching);
+  StepFailure end_pass(bool watching);
+  // Particles placed since the list was built (stable ids): their pairs and wall lists are
+  // updated before the next force evaluation instead of a full rebuild (update_placed()).
+  std::vector<std::uint32_t> placed_;
+  std::vector<std::uint8_t> placed_mark_; // by stable id
+  std::vector<std::uint64_t> added_keys_; // update_placed()'s
+  void update_placed();
   void sync_pairs() const; // pairs_' shear from the shares, where they are ahead
   std::vector<ContactStats> range_stats_;
   mutable std::vector<double> block_sums_;                      // kinetic_energy()

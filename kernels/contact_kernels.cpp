@@ -318,9 +318,8 @@ void wall_near_list(const Wall& wall, const ParticleState& p, double reach,
   for (std::size_t i = 0; i < p.x.size(); ++i) {
     const double r = sp ? wall_contact(wall, position<true>(p, i)).r
                         : wall_contact(wall, position<false>(p, i)).r;
-    // Kept unless surely apart (NaN and a centre behind a plane are kept: the kernel reports
-    // them); the others have no shear and no force from this wall.
-    if (!(r > p.radius[i] + reach)) {
+    // The others have no shear and no force from this wall.
+    if (within_reach(r, p.radius[i], reach)) {
       near.push_back(std::uint32_t(i));
     } else {
       s.x[i] = 0.0, s.z[i] = 0.0;

@@ -75,6 +75,12 @@ ContactStats wall_forces(const ContactLaw& law, const Wall& wall, const Particle
                          const ParticleForces& f, double dt, bool update_shear,
                          std::span<double> out_fx = {}, std::span<double> out_fz = {});
 
+// Whether a particle at distance r from a wall stays in its near list: unless surely apart
+// (NaN and a centre behind a plane are kept: the kernel reports them).
+inline bool within_reach(double r, double radius, double reach) {
+  return !(r > radius + reach);
+}
+
 // The particles within their radius plus reach of the wall (reach: the skin, since no
 // particle moves more than half of it between rebuilds); the others get zero shear and
 // out_fx (not touching, the full kernel would zero them too).
