@@ -3,6 +3,7 @@
 // kernel, gives the same bits: positions, velocities, spins, forces and shear.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <random>
@@ -21,9 +22,9 @@ namespace {
 
 // A loaded bed; spatial: the quasi-2D model, centres spread across a box 1.1 d deep with
 // in-plane spin axes and out-of-plane velocities, front and back walls.
-World bed(bool simd, bool spatial) {
+World bed(bool simd, bool spatial, std::size_t n = 20000) {
   const double d = 1e-3, a = 0.9995 * d, hz = a * std::sqrt(3.0) / 2;
-  const std::size_t n = 20000, per_row = 100;
+  const std::size_t per_row = 100;
   std::mt19937_64 g(5);
   std::uniform_real_distribution<double> u(-2e-4 * d, 2e-4 * d);
   Particles p;
@@ -59,18 +60,7 @@ World bed(bool simd, bool spatial) {
   return World(std::move(p), walls, c);
 }
 
-std::vector<double> state_after(int threads, bool simd, bool spatial = false) {
-#ifdef _OPENMP
-  omp_set_num_threads(threads);
-#else
-  (void)threads;
-#endif
-  World w = bed(simd, spatial);
-  REQUIRE_FALSE(w.setup_forces().failed);
-  for (int s = 0; s < 300; ++s) {
-    if (s == 150) w.sort_by_cells();
-    REQUIRE_FALSE(w.step().failed);
-  }
+std::vector<double> bits(const World& w, bool spatial) {
   std::vector<double> out;
   const auto& p = w.particles();
   std::vector<std::size_t> by_id(p.size());
@@ -84,6 +74,77 @@ std::vector<double> state_after(int threads, bool simd, bool spatial = false) {
   }
   out.push_back(double(w.contacts()));
   return out;
+}
+
+std::vector<double> state_after(int threads, bool simd, bool spatial = false) {
+#ifdef _OPENMP
+  omp_set_num_threads(threads);
+#else
+  (void)threads;
+#endif
+  World w = bed(simd, spatial);
+  REQUIRE_FALSE(w.setup_forces().failed);
+  for (int s = 0; s < 300; ++s) {
+    if (s == 150) w.sort_by_cells();
+    REQUIRE_FALSE(w.step().failed);
+  }
+  return bits(w, spatial);
+}
+
+// A bed from which particles are taken and placed above it every 10 steps (as re-insertions
+// are), some just above the highest particle, falling onto it; rebuild: a full rebuild after
+// every placement, instead of the list's update. sizes: the candidate list's size after each
+// step.
+std::vector<double> placed_after(int threads, bool rebuild, bool spatial,
+                                 std::vector<std::size_t>* sizes = nullptr) {
+#ifdef _OPENMP
+  omp_set_num_threads(threads);
+#else
+  (void)threads;
+#endif
+  const double d = 1e-3;
+  World w = bed(true, spatial, 3000);
+  REQUIRE_FALSE(w.setup_forces().failed);
+  for (int s = 0; s < 300; ++s) {
+    if (s % 10 == 0 && s < 250) {
+      for (std::uint32_t k = 0; k < 3; ++k) {
+        const auto& p = w.particles();
+        // The highest of the bed (never placed) in this round's band of x, where nothing was
+        // placed before; the highest of all.
+        const double band = 20 * d + 2.5 * d * double(s / 10);
+        std::size_t high = p.size(), top = 0;
+        for (std::size_t i = 0; i < p.size(); ++i) {
+          if (p.id[i] >= 100 && p.x[i] >= band && p.x[i] < band + 1.5 * d &&
+              (high == p.size() || p.z[i] > p.z[high]))
+            high = i;
+          if (p.z[i] > p.z[top]) top = i;
+        }
+        REQUIRE(high < p.size());
+        const std::uint32_t id = std::uint32_t(s / 10 * 3) + k;
+        // The first one just off the left wall, moving into it; the second right above the
+        // bed's highest particle, touching it within a few steps (before it has moved half the
+        // skin, which would rebuild the list).
+        const double x = k == 0 ? 0.52 * d : k == 1 ? p.x[high] : 88 * d + 0.3 * d * s / 10;
+        auto clearance = [&](double z) { // to the closest centre
+          double c = INFINITY;
+          for (std::size_t i = 0; i < p.size(); ++i)
+            if (p.id[i] != id) c = std::min(c, std::hypot(p.x[i] - x, p.z[i] - z));
+          return c;
+        };
+        double z = k == 1 ? p.z[high] + 1.02 * d : p.z[top] + 1.05 * d;
+        while (clearance(z) < 1.02 * d) z += 0.005 * d;
+        w.place(w.index_of(id), {x, 0.0, z}, {k == 0 ? -0.3 : 0.0, 0.0, -0.5},
+                {0.0, spatial ? 30.0 : 0.0, 50.0});
+      }
+      if (s == 120) w.sort_by_cells();
+      if (rebuild) w.force_rebuild();
+    }
+    const StepFailure f = w.step();
+    INFO(f.what);
+    REQUIRE_FALSE(f.failed);
+    if (sizes) sizes->push_back(w.pairs().size());
+  }
+  return bits(w, spatial);
 }
 
 } // namespace
@@ -120,6 +181,28 @@ TEST_CASE("quasi-2D: 1, 2 and 3 threads and the scalar kernel give the same bits
     fy = std::max(fy, std::fabs(one[k + 12])), tx = std::max(tx, std::fabs(one[k + 13]));
   CHECK(fy > 0.0);
   CHECK(tx > 0.0);
+#ifdef _OPENMP
+  omp_set_num_threads(omp_get_num_procs());
+#endif
+}
+
+TEST_CASE("placed particles: the list's update gives the bits of a full rebuild, on 1-3 threads",
+          "[engine][threads]") {
+  for (const bool spatial : {false, true}) {
+    std::vector<std::size_t> full_sizes, updated_sizes;
+    const auto full = placed_after(1, true, spatial, &full_sizes);
+    const auto updated = placed_after(1, false, spatial, &updated_sizes);
+    INFO((spatial ? "quasi-2D" : "planar"));
+    CHECK(full.back() > 5000); // contacts: a loaded bed
+    CHECK(std::memcmp(full.data(), updated.data(), full.size() * sizeof(double)) == 0);
+    // The lists did differ (the update is not a rebuild in disguise).
+    CHECK(full_sizes != updated_sizes);
+    for (int threads : {2, 3}) {
+      const auto many = placed_after(threads, false, spatial);
+      INFO(threads << " threads");
+      CHECK(std::memcmp(full.data(), many.data(), full.size() * sizeof(double)) == 0);
+    }
+  }
 #ifdef _OPENMP
   omp_set_num_threads(omp_get_num_procs());
 #endif
