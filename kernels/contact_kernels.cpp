@@ -15,7 +15,6 @@ namespace {
 // planar model's (x, z) vectors and y spins. Everything below is written once for both.
 template <bool S> using VecT = std::conditional_t<S, Vec3, Vec2>;
 template <bool S> using SpinT = std::conditional_t<S, Vec3, double>;
-template <bool S> using SlotT = std::conditional_t<S, PairSlot3, PairSlot>;
 
 template <bool S> inline VecT<S> position(const ParticleState& p, std::size_t i) {
   if constexpr (S)
@@ -73,19 +72,6 @@ inline void add(const ParticleForces& f, std::size_t i, VecT<S> force, SpinT<S> 
     f.t[i] += torque;
   }
 }
-template <bool S> inline SlotT<S> slot(VecT<S> force, SpinT<S> torque) {
-  if constexpr (S)
-    return {force.x, force.y, force.z, torque.x, torque.y, torque.z};
-  else
-    return {force.x, force.z, torque};
-}
-template <bool S> inline std::span<SlotT<S>> slots(const PairResults& r) {
-  if constexpr (S)
-    return r.slots3;
-  else
-    return r.slots;
-}
-
 // The contact law on candidate pair k: the one evaluation both pair kernels share. Updates
 // (or, apart, forgets) the pair's shear; the torques are those on i and on j.
 template <bool S> struct PairEval {
@@ -144,27 +130,6 @@ ContactStats pair_forces_t(const ContactLaw& law, const ParticleState& p, PairLi
     if (owns_i) add<S>(f, list.i[k], e.force, e.ti);
     if (own.has(list.j[k])) add<S>(f, list.j[k], -e.force, e.tj);
     if (owns_i) count(stats, e);
-  }
-  return stats;
-}
-
-template <bool S>
-ContactStats pair_results_t(const ContactLaw& law, const ParticleState& p, PairListView list,
-                            const PairResults& out, std::size_t begin, std::size_t end, double dt,
-                            bool update_shear) {
-  ContactStats stats;
-  const auto sl = slots<S>(out);
-  for (std::size_t k = begin; k < end; ++k) {
-    SlotT<S>& si = sl[out.slot_of[2 * k]];
-    SlotT<S>& sj = sl[out.slot_of[2 * k + 1]];
-    const PairEval<S> e = evaluate_pair<S>(law, p, list, k, dt, update_shear);
-    if (!e.touching) {
-      si = sj = SlotT<S>{};
-      continue;
-    }
-    si = slot<S>(e.force, e.ti);
-    sj = slot<S>(-e.force, e.tj);
-    count(stats, e);
   }
   return stats;
 }
@@ -236,51 +201,6 @@ ContactStats pair_forces(const ContactLaw& law, const ParticleState& p, PairList
                          const ParticleForces& f, double dt, bool update_shear, Owned own) {
   return p.spatial() ? pair_forces_t<true>(law, p, list, f, dt, update_shear, own)
                      : pair_forces_t<false>(law, p, list, f, dt, update_shear, own);
-}
-
-ContactStats pair_results(const ContactLaw& law, const ParticleState& p, PairListView list,
-                          const PairResults& out, std::size_t begin, std::size_t end, double dt,
-                          bool update_shear) {
-  return p.spatial() ? pair_results_t<true>(law, p, list, out, begin, end, dt, update_shear)
-                     : pair_results_t<false>(law, p, list, out, begin, end, dt, update_shear);
-}
-
-void pair_incidence(std::span<const std::uint32_t> i, std::span<const std::uint32_t> j,
-                    std::size_t particles, std::vector<std::uint32_t>& start,
-                    std::vector<std::uint32_t>& slot_of) {
-  start.assign(particles + 1, 0);
-  for (std::size_t k = 0; k < i.size(); ++k) ++start[i[k] + 1], ++start[j[k] + 1];
-  for (std::size_t q = 0; q < particles; ++q) start[q + 1] += start[q];
-  slot_of.resize(2 * i.size());
-  std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
-  for (std::size_t k = 0; k < i.size(); ++k) { // ascending k: each particle's slots in order
-    slot_of[2 * k] = fill[i[k]]++;
-    slot_of[2 * k + 1] = fill[j[k]]++;
-  }
-}
-
-void accumulate_pairs(std::span<const std::uint32_t> start, std::span<const PairSlot> slots,
-                      const ParticleForces& f, std::size_t begin, std::size_t end) {
-  for (std::size_t q = begin; q < end; ++q) {
-    double fx = 0.0, fz = 0.0, t = 0.0;
-    for (std::uint32_t s = start[q]; s < start[q + 1]; ++s) {
-      const PairSlot& e = slots[s];
-      fx += e.fx, fz += e.fz, t += e.t;
-    }
-    f.fx[q] = fx, f.fz[q] = fz, f.t[q] = t;
-  }
-}
-
-void accumulate_pairs(std::span<const std::uint32_t> start, std::span<const PairSlot3> slots,
-                      const ParticleForces& f, std::size_t begin, std::size_t end) {
-  for (std::size_t q = begin; q < end; ++q) {
-    double fx = 0.0, fy = 0.0, fz = 0.0, tx = 0.0, t = 0.0, tz = 0.0;
-    for (std::uint32_t s = start[q]; s < start[q + 1]; ++s) {
-      const PairSlot3& e = slots[s];
-      fx += e.fx, fy += e.fy, fz += e.fz, tx += e.tx, t += e.t, tz += e.tz;
-    }
-    f.fx[q] = fx, f.fy[q] = fy, f.fz[q] = fz, f.tx[q] = tx, f.t[q] = t, f.tz[q] = tz;
-  }
 }
 
 void forget_separated(const ParticleState& p, PairListView list) {

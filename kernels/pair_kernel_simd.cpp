@@ -38,21 +38,6 @@ PairBatchArgs pair_args(const ParticleState& p, PairListView list, std::size_t b
 }
 } // namespace
 
-ContactStats pair_results_simd(const ContactLaw& law, const ParticleState& p, PairListView list,
-                               const PairResults& r, std::size_t begin, std::size_t end, double dt,
-                               bool update_shear) {
-  static auto kernel = xsimd::dispatch<Archs>(PairKernel{});
-  const std::size_t full = (end - begin) - (end - begin) % simd_width();
-  PairBatchArgs args = pair_args(p, list, begin, full, dt, update_shear);
-  args.slots = r.slots.data(), args.slot_of = r.slot_of.data();
-  if (p.spatial()) args.slots3 = r.slots3.data();
-  ContactStats stats = full ? kernel(law, args) : ContactStats{};
-  // The last pairs (fewer than a batch): the scalar code, continuing in list order.
-  if (begin + full < end)
-    merge(stats, pair_results(law, p, list, r, begin + full, end, dt, update_shear));
-  return stats;
-}
-
 ContactStats pair_forces_simd(const ContactLaw& law, const ParticleState& p, PairListView list,
                               const ParticleForces& f, std::size_t begin, std::size_t end,
                               double dt, bool update_shear, Owned own) {

@@ -1,7 +1,7 @@
 #pragma once
-// pair_results() over SIMD batches of candidate pairs: the contact law runs on whole batches
-// (kernels/simd.hpp), lane by lane the same IEEE operations as the scalar code, so the results
-// (and, through accumulate_pairs(), the forces) are bitwise those of pair_forces() (test:
+// pair_forces() over SIMD batches of candidate pairs: the contact law runs on whole batches
+// (kernels/simd.hpp), lane by lane the same IEEE operations as the scalar code, and the lanes
+// add their forces in list order, so the forces are bitwise those of pair_forces() (test:
 // tests/kernels/test_simd.cpp). Dispatched at run time to the
 // best of AVX-512, AVX2 and SSE2 that the machine has; each is compiled in its own file with
 // its own target flags (kernels/simd_*.cpp).
@@ -20,23 +20,19 @@ namespace silo {
 // copy for code that runs where AVX-512 is absent.
 struct PairBatchArgs {
   const double *x, *z, *vx, *vz, *w, *radius, *mass;
-  const std::uint32_t *i, *j;   // the pairs begin .. begin + pairs
-  double *sx, *sz;              // their shear (same offsets)
-  PairSlot* slots;              // their results, by side (contact_kernels.hpp)
-  const std::uint32_t* slot_of; // 2k, 2k + 1: pair k's slots
-  std::size_t begin, pairs;     // pairs: a multiple of the batch width
+  const std::uint32_t *i, *j; // the pairs begin .. begin + pairs
+  double *sx, *sz;            // their shear (same offsets)
+  std::size_t begin, pairs;   // pairs: a multiple of the batch width
   double dt;
   bool update_shear;
-  // The quasi-2D model (all null when planar): y, vy, the x and z spins, the y shear, the
-  // 3-D slots.
+  // The quasi-2D model (all null when planar): y, vy, the x and z spins, the y shear.
   const double *y = nullptr, *vy = nullptr, *wx = nullptr, *wz = nullptr;
   double* sy = nullptr;
-  PairSlot3* slots3 = nullptr;
-  // One pass (or null): each pair's forces added to its particles' sums in list order, as
-  // pair_forces() adds them, instead of written to slots (slots and slot_of unused).
+  // The forces and torques each pair's forces are added to, in list order, as pair_forces()
+  // adds them.
   double *fx = nullptr, *fz = nullptr, *t = nullptr;
   double *fy = nullptr, *tx = nullptr, *tz = nullptr; // quasi-2D
-  // One pass: the owned particles (Owned's begin, and end - begin), as pair_forces()' own.
+  // The owned particles (Owned's begin, and end - begin), as pair_forces()' own.
   std::uint32_t own_begin = 0, own_span = UINT32_MAX;
 };
 
@@ -174,12 +170,6 @@ StateScan integrate_simd(const ParticleState& p, const ParticleForces& f, Vec2 g
 
 // The batch width of each instruction set, in doubles.
 std::size_t simd_width();
-
-// pair_results() on the best instruction set available (the last pairs that do not fill a
-// batch by the scalar code).
-ContactStats pair_results_simd(const ContactLaw& law, const ParticleState& p, PairListView list,
-                               const PairResults& r, std::size_t begin, std::size_t end, double dt,
-                               bool update_shear);
 
 // pair_forces() on the pairs [begin, end) on the best instruction set: the forces added to f
 // in list order (to the owned particles only), bit for bit.

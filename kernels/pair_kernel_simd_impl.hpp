@@ -61,16 +61,7 @@ ContactStats pair_batches(const ContactLaw& law, const PairBatchArgs& a) {
     a.sx[k] = 0.0, a.sz[k] = 0.0;
     if constexpr (S) a.sy[k] = 0.0;
   };
-  const bool one_pass = a.fx != nullptr;
   const bool all_owned = a.own_begin == 0 && a.own_span == UINT32_MAX;
-  auto apart = [&](std::size_t k) { // zero slots (none in one pass); the shear forgotten or kept
-    if constexpr (S) {
-      if (!one_pass) a.slots3[a.slot_of[2 * k]] = {}, a.slots3[a.slot_of[2 * k + 1]] = {};
-    } else {
-      if (!one_pass) a.slots[a.slot_of[2 * k]] = {}, a.slots[a.slot_of[2 * k + 1]] = {};
-    }
-    if (forget) clear(k);
-  };
   for (std::size_t k0 = a.begin; k0 < a.begin + a.pairs; k0 += W) {
     const std::uint32_t* pi = a.i + k0;
     const std::uint32_t* pj = a.j + k0;
@@ -85,8 +76,9 @@ ContactStats pair_batches(const ContactLaw& law, const PairBatchArgs& a) {
     const B d2 = dot(d, d);
     const auto touching = d2 < radsum * radsum; // in_contact(), lane by lane
     touching.store_aligned(in);
-    if (!xsimd::any(touching)) {
-      for (std::size_t l = 0; l < W; ++l) apart(k0 + l);
+    if (!xsimd::any(touching)) { // the shear forgotten or kept; nothing to add
+      if (forget)
+        for (std::size_t l = 0; l < W; ++l) clear(k0 + l);
       continue;
     }
     const B bmi = gi(a.mass), bmj = gj(a.mass);
@@ -142,45 +134,30 @@ ContactStats pair_batches(const ContactLaw& law, const PairBatchArgs& a) {
     // are finite, so the maximum is the scalar code's whatever the order).
     deepest = xsimd::max(deepest, keep(delta / xsimd::min(bri, brj)));
     for (std::size_t l = 0; l < W; ++l) stats.contacts += in[l];
-    if (one_pass) {
-      // pair_forces()' additions, lane by lane in list order (a lane apart adds zeros, which
-      // leave a sum that started at +0 unchanged: contact_kernels.hpp).
-      auto add_i = [&](std::size_t l) {
-        const std::uint32_t i = pi[l];
-        a.fx[i] += ofx[l], a.fz[i] += ofz[l];
-        if constexpr (S) a.fy[i] += ofy[l], a.tx[i] += otxi[l], a.tz[i] += otzi[l];
-        a.t[i] += oti[l];
-      };
-      auto add_j = [&](std::size_t l) {
-        const std::uint32_t j = pj[l];
-        a.fx[j] += -ofx[l], a.fz[j] += -ofz[l];
-        if constexpr (S) a.fy[j] += -ofy[l], a.tx[j] += otxj[l], a.tz[j] += otzj[l];
-        a.t[j] += otj[l];
-      };
-      if (all_owned) {
-        for (std::size_t l = 0; l < W; ++l) add_i(l), add_j(l);
-        continue;
-      }
-      // Owned particles only; a pair whose i another owner has counts there.
-      for (std::size_t l = 0; l < W; ++l) {
-        const bool owns_i = pi[l] - a.own_begin < a.own_span;
-        if (owns_i) add_i(l);
-        if (pj[l] - a.own_begin < a.own_span) add_j(l);
-        stats.contacts -= in[l] && !owns_i;
-      }
+    // pair_forces()' additions, lane by lane in list order (a lane apart adds zeros, which
+    // leave a sum that started at +0 unchanged: contact_kernels.hpp).
+    auto add_i = [&](std::size_t l) {
+      const std::uint32_t i = pi[l];
+      a.fx[i] += ofx[l], a.fz[i] += ofz[l];
+      if constexpr (S) a.fy[i] += ofy[l], a.tx[i] += otxi[l], a.tz[i] += otzi[l];
+      a.t[i] += oti[l];
+    };
+    auto add_j = [&](std::size_t l) {
+      const std::uint32_t j = pj[l];
+      a.fx[j] += -ofx[l], a.fz[j] += -ofz[l];
+      if constexpr (S) a.fy[j] += -ofy[l], a.tx[j] += otxj[l], a.tz[j] += otzj[l];
+      a.t[j] += otj[l];
+    };
+    if (all_owned) {
+      for (std::size_t l = 0; l < W; ++l) add_i(l), add_j(l);
       continue;
     }
+    // Owned particles only; a pair whose i another owner has counts there.
     for (std::size_t l = 0; l < W; ++l) {
-      const std::size_t k = k0 + l;
-      // Every lane writes both slots: a lane apart zeros (-0 on the j side, which a sum
-      // adds as it adds +0: contact_kernels.hpp).
-      if constexpr (S) {
-        a.slots3[a.slot_of[2 * k]] = {ofx[l], ofy[l], ofz[l], otxi[l], oti[l], otzi[l]};
-        a.slots3[a.slot_of[2 * k + 1]] = {-ofx[l], -ofy[l], -ofz[l], otxj[l], otj[l], otzj[l]};
-      } else {
-        a.slots[a.slot_of[2 * k]] = {ofx[l], ofz[l], oti[l]};
-        a.slots[a.slot_of[2 * k + 1]] = {-ofx[l], -ofz[l], otj[l]};
-      }
+      const bool owns_i = pi[l] - a.own_begin < a.own_span;
+      if (owns_i) add_i(l);
+      if (pj[l] - a.own_begin < a.own_span) add_j(l);
+      stats.contacts -= in[l] && !owns_i;
     }
   }
   join_deepest(stats, deepest);

@@ -104,11 +104,7 @@ int main(int argc, char** argv) {
     const ContactLaw law = mix(Material{}, Material{});
     std::printf("| pair kernel | ns per candidate pair | ns per contact | contacts |\n"
                 "|---|---|---|---|\n");
-    std::vector<std::uint32_t> start, slot_of;
-    pair_incidence(c.i, c.j, c.x.size(), start, slot_of);
-    std::vector<PairSlot> slots(2 * n);
-    const PairResults res{slots, slot_of};
-    for (int mode = 0; mode < 3; ++mode) { // fused scalar, two-pass scalar, two-pass SIMD
+    for (int mode = 0; mode < 2; ++mode) { // scalar, SIMD
       double best = 1e300;
       ContactStats st;
       for (int rep = 0; rep < 50; ++rep) {
@@ -117,27 +113,15 @@ int main(int argc, char** argv) {
         const ParticleForces f{w.fx, w.fz, w.t};
         const PairListView l{w.i, w.j, w.sx, w.sz};
         const double t0 = now();
-        st = mode == 0   ? pair_forces(law, s, l, f, 1e-5, true)
-             : mode == 1 ? pair_results(law, s, l, res, 0, n, 1e-5, true)
-                         : pair_results_simd(law, s, l, res, 0, n, 1e-5, true);
+        st = mode == 0 ? pair_forces(law, s, l, f, 1e-5, true)
+                       : pair_forces_simd(law, s, l, f, 0, n, 1e-5, true);
         best = std::min(best, now() - t0);
       }
-      const std::string name = mode == 0   ? std::string("scalar, forces added (pair_forces)")
-                               : mode == 1 ? std::string("scalar, results (pair_results)")
-                                           : simd_arch() + ", results (pair_results_simd)";
+      const std::string name =
+          mode == 0 ? std::string("scalar (pair_forces)") : simd_arch() + " (pair_forces_simd)";
       std::printf("| %s | %.2f | %.2f | %llu of %zu |\n", name.c_str(), 1e9 * best / double(n),
                   1e9 * best / double(st.contacts), (unsigned long long)st.contacts, n);
     }
-    // The second pass: each particle sums its pairs' results.
-    double best = 1e300;
-    for (int rep = 0; rep < 50; ++rep) {
-      const ParticleForces f{c.fx, c.fz, c.t};
-      const double t0 = now();
-      accumulate_pairs(start, slots, f, 0, c.x.size());
-      best = std::min(best, now() - t0);
-    }
-    std::printf("| the particles' sums (accumulate_pairs), per pair | %.2f | | |\n",
-                1e9 * best / double(n));
   }
   // 2. Cost per particle-step of a bed against its size.
   std::printf("\n| particles | kernel | steps | contacts per particle | particle-steps/s | ns per "

@@ -64,35 +64,22 @@ bool same(const std::vector<double>& a, const std::vector<double>& b) {
   return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
 }
 
-// The two passes: the contact law's results (by `law_pass`), then the particles' sums.
-template <class LawPass> ContactStats two_pass(Case& c, LawPass law_pass) {
-  std::vector<std::uint32_t> start, slot_of;
-  pair_incidence(c.i, c.j, c.x.size(), start, slot_of);
-  std::vector<PairSlot> slots(2 * c.i.size(), PairSlot{1.0, 1.0, 1.0}); // stale contents
-  const PairResults res{slots, slot_of};
-  const ParticleState s{c.x, c.z, c.vx, c.vz, c.w, c.r, c.m};
-  const PairListView list{c.i, c.j, c.sx, c.sz};
-  const ContactStats st = law_pass(s, list, res);
-  // The forces start at zero (as after the engine's fill): accumulate_pairs sets the sums.
-  accumulate_pairs(start, slots, ParticleForces{c.fx, c.fz, c.t}, 0, c.x.size());
-  return st;
-}
-
 template <class Arch> ContactStats run_arch(const ContactLaw& law, Case& c, double dt, bool upd) {
-  return two_pass(c, [&](const ParticleState& s, PairListView list, const PairResults& res) {
-    const std::size_t n = list.i.size();
-    const std::size_t width = Arch::alignment() / sizeof(double);
-    const std::size_t full = n - n % width;
-    PairBatchArgs args{};
-    args.x = c.x.data(), args.z = c.z.data(), args.vx = c.vx.data(), args.vz = c.vz.data();
-    args.w = c.w.data(), args.radius = c.r.data(), args.mass = c.m.data();
-    args.i = c.i.data(), args.j = c.j.data(), args.sx = c.sx.data(), args.sz = c.sz.data();
-    args.slots = res.slots.data(), args.slot_of = res.slot_of.data();
-    args.begin = 0, args.pairs = full, args.dt = dt, args.update_shear = upd;
-    ContactStats st = PairKernel{}(Arch{}, law, args);
-    merge(st, pair_results(law, s, list, res, full, n, dt, upd));
-    return st;
-  });
+  // The batches, then the last pairs (fewer than a batch) by the scalar code, in list order.
+  const std::size_t n = c.i.size();
+  const std::size_t width = Arch::alignment() / sizeof(double);
+  const std::size_t full = n - n % width;
+  PairBatchArgs args{};
+  args.x = c.x.data(), args.z = c.z.data(), args.vx = c.vx.data(), args.vz = c.vz.data();
+  args.w = c.w.data(), args.radius = c.r.data(), args.mass = c.m.data();
+  args.i = c.i.data(), args.j = c.j.data(), args.sx = c.sx.data(), args.sz = c.sz.data();
+  args.fx = c.fx.data(), args.fz = c.fz.data(), args.t = c.t.data();
+  args.begin = 0, args.pairs = full, args.dt = dt, args.update_shear = upd;
+  ContactStats st = PairKernel{}(Arch{}, law, args);
+  const PairListView list{c.i, c.j, c.sx, c.sz};
+  merge(st, pair_forces(law, ParticleState{c.x, c.z, c.vx, c.vz, c.w, c.r, c.m},
+                        list.subrange(full, n), ParticleForces{c.fx, c.fz, c.t}, dt, upd));
+  return st;
 }
 
 // A state and its forces over 17 arrays: x z vx vz w r m fx fz t (y vy wx wz fy tx tz when
@@ -153,21 +140,17 @@ TEST_CASE("SIMD pair kernel equals the scalar kernel bit for bit", "[kernels][si
         check("avx2", [&](Case& c) { return run_arch<xsimd::avx2>(law, c, dt, update); });
       if (avail.avx512f)
         check("avx512f", [&](Case& c) { return run_arch<xsimd::avx512f>(law, c, dt, update); });
-      check("scalar two-pass", [&](Case& c) {
-        return two_pass(c, [&](const ParticleState& s, PairListView l, const PairResults& r) {
-          return pair_results(law, s, l, r, 0, l.i.size(), dt, update);
-        });
-      });
       check("dispatched", [&](Case& c) {
-        return two_pass(c, [&](const ParticleState& s, PairListView l, const PairResults& r) {
-          // In uneven chunks, as threads could take them: the results do not depend on it.
-          ContactStats st = pair_results_simd(law, s, l, r, 0, 37, dt, update);
-          merge(st, pair_results_simd(law, s, l, r, 37, l.i.size(), dt, update));
-          return st;
-        });
+        // In two calls, the first ending inside a batch: the sums do not depend on it.
+        const ParticleState s{c.x, c.z, c.vx, c.vz, c.w, c.r, c.m};
+        const ParticleForces f{c.fx, c.fz, c.t};
+        const PairListView l{c.i, c.j, c.sx, c.sz};
+        ContactStats st = pair_forces_simd(law, s, l, f, 0, 37, dt, update);
+        merge(st, pair_forces_simd(law, s, l, f, 37, l.i.size(), dt, update));
+        return st;
       });
     }
-  CHECK(checked >= 192);
+  CHECK(checked >= 128);
 }
 
 TEST_CASE("the random contacts both stick and slide", "[kernels][simd]") {
@@ -282,12 +265,7 @@ TEST_CASE("quasi-2D: SIMD pair and face-wall kernels equal the scalar ones bit f
       REQUIRE(rw.max_overlap_ratio == INFINITY); // a centre behind the face is reported
       auto check = [&](const char* name, auto pair_pass, auto face_pass) {
         Case3 c = base;
-        std::vector<std::uint32_t> start, slot_of;
-        pair_incidence(c.i, c.j, c.x.size(), start, slot_of);
-        std::vector<PairSlot3> slots(2 * c.i.size(), PairSlot3{1, 1, 1, 1, 1, 1});
-        const PairResults res{{}, slot_of, slots};
-        const ContactStats sp = pair_pass(c, res);
-        accumulate_pairs(start, std::span<const PairSlot3>(slots), c.forces(), 0, c.x.size());
+        const ContactStats sp = pair_pass(c);
         const ContactStats sw = face_pass(c, face);
         INFO(name << ", variant " << variant << ", " << pairs << " pairs");
         CHECK(same3(c, ref));
@@ -303,19 +281,22 @@ TEST_CASE("quasi-2D: SIMD pair and face-wall kernels equal the scalar ones bit f
         return [&, width](const char* name) {
           check(
               name,
-              [&](Case3& c, const PairResults& res) {
+              [&](Case3& c) {
                 const std::size_t n = c.i.size(), full = n - n % width;
                 PairBatchArgs args{};
                 args.x = c.x.data(), args.z = c.z.data(), args.vx = c.vx.data();
                 args.vz = c.vz.data(), args.w = c.w.data(), args.radius = c.r.data();
                 args.mass = c.m.data(), args.i = c.i.data(), args.j = c.j.data();
-                args.sx = c.sx.data(), args.sz = c.sz.data(), args.slot_of = res.slot_of.data();
+                args.sx = c.sx.data(), args.sz = c.sz.data();
                 args.begin = 0, args.pairs = full, args.dt = dt, args.update_shear = update;
                 args.y = c.y.data(), args.vy = c.vy.data(), args.wx = c.wx.data();
-                args.wz = c.wz.data(), args.sy = c.sy.data(), args.slots3 = res.slots3.data();
+                args.wz = c.wz.data(), args.sy = c.sy.data();
+                args.fx = c.fx.data(), args.fz = c.fz.data(), args.t = c.t.data();
+                args.fy = c.fy.data(), args.tx = c.tx.data(), args.tz = c.tz.data();
                 ContactStats st = PairKernel{}(Arch{}, law, args);
-                merge(st, pair_results(law, c.state(), {c.i, c.j, c.sx, c.sz, c.sy}, res, full, n,
-                                       dt, update));
+                const PairListView list{c.i, c.j, c.sx, c.sz, c.sy};
+                merge(st,
+                      pair_forces(law, c.state(), list.subrange(full, n), c.forces(), dt, update));
                 return st;
               },
               [&](Case3& c, const Wall& wall) {
@@ -342,11 +323,11 @@ TEST_CASE("quasi-2D: SIMD pair and face-wall kernels equal the scalar ones bit f
       if (avail.avx512f) arch(xsimd::avx512f{})("avx512f");
       check(
           "dispatched",
-          [&](Case3& c, const PairResults& res) {
-            ContactStats st = pair_results_simd(law, c.state(), {c.i, c.j, c.sx, c.sz, c.sy}, res,
-                                                0, 37, dt, update);
-            merge(st, pair_results_simd(law, c.state(), {c.i, c.j, c.sx, c.sz, c.sy}, res, 37,
-                                        c.i.size(), dt, update));
+          [&](Case3& c) {
+            const PairListView list{c.i, c.j, c.sx, c.sz, c.sy};
+            ContactStats st = pair_forces_simd(law, c.state(), list, c.forces(), 0, 37, dt, update);
+            merge(st,
+                  pair_forces_simd(law, c.state(), list, c.forces(), 37, c.i.size(), dt, update));
             return st;
           },
           [&](Case3& c, const Wall& wall) {
