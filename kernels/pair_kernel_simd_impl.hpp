@@ -44,7 +44,9 @@ template <class B> inline void join_deepest(ContactStats& stats, const B& deepes
     if (!(lane[l] <= stats.max_overlap_ratio)) stats.max_overlap_ratio = lane[l];
 }
 
-template <class Arch, bool S>
+// Owners: the forces go to the owned particles only (a separate instance, so that the one
+// thread's pass keeps its plain additions).
+template <class Arch, bool S, bool Owners>
 ContactStats pair_batches(const ContactLaw& law, const PairBatchArgs& a) {
   using B = Batch<Arch>;
   using V = std::conditional_t<S, VecB3<Arch>, VecB<Arch>>;
@@ -61,7 +63,6 @@ ContactStats pair_batches(const ContactLaw& law, const PairBatchArgs& a) {
     a.sx[k] = 0.0, a.sz[k] = 0.0;
     if constexpr (S) a.sy[k] = 0.0;
   };
-  const bool all_owned = a.own_begin == 0 && a.own_span == UINT32_MAX;
   for (std::size_t k0 = a.begin; k0 < a.begin + a.pairs; k0 += W) {
     const std::uint32_t* pi = a.i + k0;
     const std::uint32_t* pj = a.j + k0;
@@ -148,16 +149,15 @@ ContactStats pair_batches(const ContactLaw& law, const PairBatchArgs& a) {
       if constexpr (S) a.fy[j] += -ofy[l], a.tx[j] += otxj[l], a.tz[j] += otzj[l];
       a.t[j] += otj[l];
     };
-    if (all_owned) {
+    if constexpr (!Owners) {
       for (std::size_t l = 0; l < W; ++l) add_i(l), add_j(l);
-      continue;
-    }
-    // Owned particles only; a pair whose i another owner has counts there.
-    for (std::size_t l = 0; l < W; ++l) {
-      const bool owns_i = pi[l] - a.own_begin < a.own_span;
-      if (owns_i) add_i(l);
-      if (pj[l] - a.own_begin < a.own_span) add_j(l);
-      stats.contacts -= in[l] && !owns_i;
+    } else { // owned particles only; a pair whose i another owner has counts there
+      for (std::size_t l = 0; l < W; ++l) {
+        const bool owns_i = pi[l] - a.own_begin < a.own_span;
+        if (owns_i) add_i(l);
+        if (pj[l] - a.own_begin < a.own_span) add_j(l);
+        stats.contacts -= in[l] && !owns_i;
+      }
     }
   }
   join_deepest(stats, deepest);
@@ -370,7 +370,12 @@ ContactStats FacesKernel::operator()(Arch, const ContactLaw& law, const FacesBat
 
 template <class Arch>
 ContactStats PairKernel::operator()(Arch, const ContactLaw& law, const PairBatchArgs& a) const {
-  return a.y ? pair_batches<Arch, true>(law, a) : pair_batches<Arch, false>(law, a);
+  const bool owners = a.own_begin != 0 || a.own_span != UINT32_MAX;
+  if (a.y)
+    return owners ? pair_batches<Arch, true, true>(law, a)
+                  : pair_batches<Arch, true, false>(law, a);
+  return owners ? pair_batches<Arch, false, true>(law, a)
+                : pair_batches<Arch, false, false>(law, a);
 }
 
 } // namespace silo
