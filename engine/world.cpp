@@ -333,6 +333,7 @@ void World::build_shares() {
   const auto pi = pairs_.first(), pj = pairs_.second();
   const auto v = pairs_.view();
   const bool spatial = p_.spatial;
+  const std::size_t width = simd_width();
 #pragma omp parallel for schedule(static, 1) num_threads(nt)
   for (std::size_t t = 0; t < nt; ++t) {
     Share& s = shares_[t];
@@ -345,6 +346,9 @@ void World::build_shares() {
       s.sx.push_back(v.sx[k]), s.sz.push_back(v.sz[k]);
       if (spatial) s.sy.push_back(v.sy[k]);
     }
+    s.mixed.assign((s.i.size() + width - 1) / width, 0);
+    for (std::size_t k = 0; k < s.i.size(); ++k)
+      if (!own.has(s.i[k]) || !own.has(s.j[k])) s.mixed[k / width] = 1;
   }
   shares_valid_ = true;
   shares_ahead_ = false;
@@ -442,7 +446,7 @@ void World::owned_forces(bool update_shear, bool kick_after, bool watching) {
     Share& sh = shares_[t];
     for (auto* v : {&forces.fx, &forces.fz, &forces.t, &forces.fy, &forces.tx, &forces.tz})
       if (!v->empty()) std::fill(v->begin() + sh.lo, v->begin() + sh.hi, 0.0);
-    const Owned own{sh.lo, sh.hi};
+    const Owned own = sh.owned();
     merge(range_stats_[t], config_.simd
                                ? pair_forces_simd(config_.pair_law, state, sh.view(), forces, 0,
                                                   sh.i.size(), config_.dt, update_shear, own)

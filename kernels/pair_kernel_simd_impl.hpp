@@ -149,7 +149,7 @@ ContactStats pair_batches(const ContactLaw& law, const PairBatchArgs& a) {
       if constexpr (S) a.fy[j] += -ofy[l], a.tx[j] += otxj[l], a.tz[j] += otzj[l];
       a.t[j] += otj[l];
     };
-    if constexpr (!Owners) {
+    if (!Owners || (a.mixed && !a.mixed[(k0 - a.begin) / W])) {
       for (std::size_t l = 0; l < W; ++l) add_i(l), add_j(l);
     } else { // owned particles only; a pair whose i another owner has counts there
       for (std::size_t l = 0; l < W; ++l) {
