@@ -267,21 +267,15 @@ void World::rebuild_neighbours() {
     });
   }
   shares_valid_ = false;
-  // The positions at this build (beside the walls' lists).
-  x_built_.resize(p_.size()), z_built_.resize(p_.size()), y_built_.resize(p_.y.size());
-  rebuild_wall_lists([&](std::size_t b, std::size_t e) {
-    std::copy(p_.x.begin() + std::ptrdiff_t(b), p_.x.begin() + std::ptrdiff_t(e),
-              x_built_.begin() + std::ptrdiff_t(b));
-    std::copy(p_.z.begin() + std::ptrdiff_t(b), p_.z.begin() + std::ptrdiff_t(e),
-              z_built_.begin() + std::ptrdiff_t(b));
-    if (p_.spatial)
-      std::copy(p_.y.begin() + std::ptrdiff_t(b), p_.y.begin() + std::ptrdiff_t(e),
-                y_built_.begin() + std::ptrdiff_t(b));
-  });
+  // The positions at this build, and the walls' lists.
+  x_built_ = p_.x;
+  z_built_ = p_.z;
+  y_built_ = p_.y;
+  rebuild_wall_lists();
   force_rebuild_ = false;
 }
 
-template <class F> void World::rebuild_wall_lists(F also) {
+void World::rebuild_wall_lists() {
   // Each thread lists its range of particles for every wall; the lists are joined in range
   // order (ascending indices, as one pass would list them).
   const std::size_t nw = walls_.size(), nt = p_.size() > chunk ? range_count() : 1;
@@ -292,12 +286,10 @@ template <class F> void World::rebuild_wall_lists(F also) {
   for_ranges_indexed(p_.size(), [&](std::size_t t, std::size_t b, std::size_t e) {
     for (std::size_t w = 0; w < nw; ++w) {
       auto& part = wall_parts_[t * nw + w];
-      const std::span<double> out = tracked_force(w);
       wall_near_list(walls_[w], state.sub(b, e), config_.skin, part, wall_shear(w).sub(b, e),
-                     out.empty() ? out : out.subspan(b, e - b));
+                     tracked_force(w, b, e));
       for (auto& i : part) i += std::uint32_t(b);
     }
-    also(b, e);
   });
   for (std::size_t w = 0; w < nw; ++w) {
     wall_near_[w].clear();
@@ -305,10 +297,6 @@ template <class F> void World::rebuild_wall_lists(F also) {
       wall_near_[w].insert(wall_near_[w].end(), wall_parts_[t * nw + w].begin(),
                            wall_parts_[t * nw + w].end());
   }
-}
-
-void World::rebuild_wall_lists() {
-  rebuild_wall_lists([](std::size_t, std::size_t) {});
 }
 
 void World::build_shares() {
@@ -373,6 +361,11 @@ void World::sync_pairs() const {
   shares_ahead_ = false;
 }
 
+std::span<double> World::tracked_force(std::size_t w, std::size_t b, std::size_t e) {
+  const std::span<double> o = tracked_force(w);
+  return o.empty() ? o : o.subspan(b, e - b);
+}
+
 std::span<double> World::tracked_force(std::size_t w) {
   for (std::size_t k = 0; k < tracked_.size(); ++k)
     if (tracked_[k] == w) return wfx_[k];
@@ -381,6 +374,12 @@ std::span<double> World::tracked_force(std::size_t w) {
 
 std::size_t World::pass_threads() const {
   return p_.size() > chunk ? range_count() : 1;
+}
+
+void World::zero_forces(std::size_t b, std::size_t e) {
+  const auto f = p_.forces();
+  for (auto* v : {&f.fx, &f.fz, &f.t, &f.fy, &f.tx, &f.tz})
+    if (!v->empty()) std::fill(v->begin() + std::ptrdiff_t(b), v->begin() + std::ptrdiff_t(e), 0.0);
 }
 
 bool World::begin_pass(std::size_t threads, bool kick_after) {
@@ -398,13 +397,10 @@ void World::range_walls(std::size_t t, std::size_t b, std::size_t e, bool update
     if (config_.simd && p_.spatial && w + 1 < walls_.size() && walls_[w].kind == Wall::Kind::face &&
         walls_[w + 1].kind == Wall::Kind::face) {
       // The front and back faces in one pass over the range (faces_forces_simd()).
-      auto out = [&](std::size_t k) {
-        const std::span<double> o = tracked_force(k);
-        return o.empty() ? o : o.subspan(b, e - b);
-      };
       merge(s, faces_forces_simd(config_.wall_law, walls_[w], walls_[w + 1], state.sub(b, e),
                                  wall_shear(w).sub(b, e), wall_shear(w + 1).sub(b, e),
-                                 forces.sub(b, e), config_.dt, update_shear, out(w), out(w + 1)));
+                                 forces.sub(b, e), config_.dt, update_shear, tracked_force(w, b, e),
+                                 tracked_force(w + 1, b, e)));
       ++w;
       continue;
     }
@@ -444,8 +440,7 @@ void World::owned_forces(bool update_shear, bool kick_after, bool watching) {
   for (std::size_t t = 0; t < threads; ++t) {
     const double start = omp_get_wtime();
     Share& sh = shares_[t];
-    for (auto* v : {&forces.fx, &forces.fz, &forces.t, &forces.fy, &forces.tx, &forces.tz})
-      if (!v->empty()) std::fill(v->begin() + sh.lo, v->begin() + sh.hi, 0.0);
+    zero_forces(sh.lo, sh.hi);
     const Owned own = sh.owned();
     merge(range_stats_[t], config_.simd
                                ? pair_forces_simd(config_.pair_law, state, sh.view(), forces, 0,
@@ -512,9 +507,8 @@ StepFailure World::compute_forces(bool update_shear, const Scan* scanned, bool k
   const bool watching = begin_pass(threads, kick_after);
   if (threads == 1) {
     sync_pairs();
+    zero_forces(0, n);
     const auto forces = p_.forces();
-    for (auto* v : {&forces.fx, &forces.fz, &forces.t, &forces.fy, &forces.tx, &forces.tz})
-      std::fill(v->begin(), v->end(), 0.0);
     range_stats_[0] = config_.simd
                           ? pair_forces_simd(config_.pair_law, p_.state(), pairs_.view(), forces, 0,
                                              pairs_.size(), config_.dt, update_shear)
@@ -523,7 +517,7 @@ StepFailure World::compute_forces(bool update_shear, const Scan* scanned, bool k
     range_walls(0, 0, n, update_shear);
     if (kick_after) range_kick(0, 0, n, watching);
   } else {
-    if (!shares_valid_ || shares_.size() != threads) build_shares();
+    if (!shares_fit(threads)) build_shares();
     shares_ahead_ = true;
 #pragma omp parallel num_threads(threads)
     owned_forces(update_shear, kick_after, watching);
@@ -563,26 +557,22 @@ StepFailure World::step() {
     scan(b, e, scanned);
   };
   const std::size_t threads = pass_threads();
-  if (threads > 1 && shares_valid_ && shares_.size() == threads && placed_.empty() &&
-      !list_stale()) {
+  if (threads > 1 && shares_fit(threads) && placed_.empty() && !list_stale()) {
     // The whole step in one parallel region, each thread on its own particles throughout,
     // unless the scan calls for a rebuild (or fails): then the forces as below.
     const bool watching = begin_pass(threads, true);
-    bool go = false;
+    auto go = [&] { return !scanned.bad.load() && !scanned.moved.load(); };
 #pragma omp parallel num_threads(threads)
     {
 #pragma omp for schedule(static, 1)
       for (std::size_t t = 0; t < threads; ++t) drift_range(shares_[t].lo, shares_[t].hi);
       // After the loop's barrier every thread reads the same scan, and decides alike.
-      const bool ok = !scanned.bad.load() && !scanned.moved.load();
-#pragma omp master
-      go = ok;
-      if (ok) owned_forces(true, true, watching);
+      if (go()) owned_forces(true, true, watching);
     }
     ++step_;
     ++version_;
-    shares_ahead_ = shares_ahead_ || go;
-    if (go) return end_pass(watching);
+    if (go()) shares_ahead_ = true;
+    if (go()) return end_pass(watching);
     return compute_forces(true, &scanned, true);
   }
   for_ranges(p_.size(), drift_range);
@@ -678,9 +668,8 @@ void World::update_placed() {
     for (std::size_t o = 0; o < n; ++o) {
       const std::uint32_t id = p_.id[o];
       if (o == i || (placed_mark_[id] && id < q)) continue; // two placed: found from the lower
-      const double dx = xi - x_built_[o], dz = zi - z_built_[o];
-      const double cut = ri + p_.radius[o] + config_.skin; // as CellGrid::candidate_pairs
-      if (dx * dx + dz * dz < cut * cut) added_keys_.push_back(pair_key(q, id));
+      if (candidate(xi - x_built_[o], zi - z_built_[o], ri, p_.radius[o], config_.skin))
+        added_keys_.push_back(pair_key(q, id));
     }
     // Its walls: every one within reach of its anchor (it may stay in the others' lists,
     // where it gets zero shear and force while apart).

@@ -114,12 +114,12 @@ public:
 
 private:
   void rebuild_neighbours();
-  void sort_keys();          // band_keys_ into keys_, sorted
-  void rebuild_wall_lists(); // the particles within reach of each wall
-  // The same, and also(begin, end) on each thread's range of particles.
-  template <class F> void rebuild_wall_lists(F also);
+  void sort_keys();                                    // band_keys_ into keys_, sorted
+  void rebuild_wall_lists();                           // the particles within reach of each wall
   std::vector<std::vector<std::uint32_t>> wall_parts_; // per thread and wall
   std::span<double> tracked_force(std::size_t wall);   // wfx_ of a tracked wall, else empty
+  // Its particles [b, e) (empty when the wall is not tracked).
+  std::span<double> tracked_force(std::size_t wall, std::size_t b, std::size_t e);
   // Kick (and drift) the particles [b, e) (SIMD or scalar, as config.simd).
   void advance(const ParticleState& s, const ParticleForces& f, std::size_t b, std::size_t e,
                bool drift_too);
@@ -203,12 +203,16 @@ private:
   mutable bool shares_ahead_ = false; // their shear is newer than pairs_'
   std::vector<double> share_pace_;    // seconds per owned particle, by share (averaged)
   void build_shares();
+  bool shares_fit(std::size_t threads) const {
+    return shares_valid_ && shares_.size() == threads;
+  }
   // The force evaluation's parts: the threads it runs on; the statistics and watch lists set
   // up (returns whether the particles below the watched height are listed); one range's walls;
   // one range's last kick; the owners' pairs, walls and kick (by every thread of a team); the
   // statistics joined and checked.
   std::size_t pass_threads() const;
   bool begin_pass(std::size_t threads, bool kick_after);
+  void zero_forces(std::size_t b, std::size_t e); // of the particles [b, e)
   void range_walls(std::size_t t, std::size_t b, std::size_t e, bool update_shear);
   void range_kick(std::size_t t, std::size_t b, std::size_t e, bool watching);
   void owned_forces(bool update_shear, bool kick_after, bool watching);

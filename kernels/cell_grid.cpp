@@ -73,10 +73,8 @@ void CellGrid::candidate_pairs(double skin, std::vector<std::uint64_t>& keys,
         const std::uint32_t idi = ids_[a];
         auto run = [&](std::uint32_t b0, std::uint32_t b1) {
           for (std::uint32_t b = b0; b < b1; ++b) {
-            const double dx = xi - xs_[b], dz = zi - zs_[b];
-            const double cut = ri + rs_[b] + skin; // (R_i + R_j) + skin
             out[used] = pair_key(idi, ids_[b]);
-            used += dx * dx + dz * dz < cut * cut;
+            used += candidate(xi - xs_[b], zi - zs_[b], ri, rs_[b], skin);
           }
         };
         run(a + 1, own_end);

@@ -41,6 +41,13 @@ private:
   std::vector<std::uint32_t> ids_;
 };
 
+// Whether two particles at offset (dx, dz) with radii ri, rj are a candidate pair: within
+// R_i + R_j + skin (the cell search's test, and the placed particles' list update's).
+inline bool candidate(double dx, double dz, double ri, double rj, double skin) {
+  const double cut = ri + rj + skin;
+  return dx * dx + dz * dz < cut * cut;
+}
+
 inline std::uint64_t pair_key(std::uint32_t id_a, std::uint32_t id_b) {
   return id_a < id_b ? (std::uint64_t(id_a) << 32) | id_b : (std::uint64_t(id_b) << 32) | id_a;
 }
