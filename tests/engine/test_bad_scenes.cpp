@@ -10,6 +10,8 @@
 #include <string>
 #include <sys/wait.h>
 
+#include "scratch.hpp"
+
 namespace {
 
 const char* good = R"(model = "planar"
@@ -60,7 +62,7 @@ struct Outcome {
 
 Outcome run(const std::string& toml, const std::string& name) {
   namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / "silo_bad_scenes";
+  const fs::path dir = silo::test::scratch("bad_scenes");
   fs::create_directories(dir);
   const fs::path scene = dir / (name + ".toml"), traj = dir / (name + ".bin"),
                  err = dir / (name + ".err");

@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "collide.hpp"
+#include "scratch.hpp"
 #include "trajectory.hpp"
 
 using namespace silo;
@@ -19,7 +20,7 @@ TEST_CASE("an explosion is detected, reported and not written", "[failure]") {
   s.max_overlap_ratio = 0.0; // derived ("auto"), as in a scene file that does not set it
   s.force_dt = true;
   s.steps = 50;
-  s.trajectory = (std::filesystem::temp_directory_path() / "silo_explosion.bin").string();
+  s.trajectory = (silo::test::scratch() / "explosion.bin").string();
   const auto r = run_scene(s);
   CHECK(r.exit_code == exit_numerical_failure);
   CHECK(r.message.find("overlap") != std::string::npos);

@@ -7,11 +7,12 @@
 #include <fstream>
 #include <sys/wait.h>
 
+#include "scratch.hpp"
 #include "trajectory.hpp"
 
 TEST_CASE("an interrupted run exits with 4 and leaves a readable trajectory", "[signal]") {
   namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / "silo_signal";
+  const fs::path dir = silo::test::scratch("signal");
   fs::create_directories(dir);
   for (const char* sig : {"INT", "TERM"}) {
     const fs::path out = dir / sig, traj = out / "traj.bin";

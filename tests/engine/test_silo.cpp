@@ -13,13 +13,14 @@
 #include <sstream>
 #include <sys/wait.h>
 
+#include "scratch.hpp"
 #include "trajectory.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-const fs::path root = fs::temp_directory_path() / "silo_protocol";
+const fs::path root = silo::test::scratch("protocol");
 
 // A 20 d x 40 d silo; `extra` adds keys to [record].
 std::string small_silo(double outlet, int n, const std::string& extra = "", int average_frames = 40,

@@ -11,6 +11,7 @@
 #include "collide.hpp"
 #include "contact_ode.hpp"
 #include "protocol.hpp"
+#include "scratch.hpp"
 #include "stability.hpp"
 #include "support.hpp"
 #include "trajectory.hpp"
@@ -22,7 +23,7 @@ namespace {
 const double R = 0.5e-3;
 
 std::string temp(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("silo_stability_" + name + ".bin")).string();
+  return (silo::test::scratch("stability") / (name + ".bin")).string();
 }
 
 // A head-on pair collision as a scene that runs until well after the spheres separate.
@@ -198,9 +199,11 @@ TEST_CASE("a silo run at a forced, exploding time step stops with a readable tra
   const Stability b = assess(s, fastest_speed(s));
   s.dt = 1.2 * b.dt_refuse;
   s.force_dt = true;
-  s.out_dir = (std::filesystem::temp_directory_path() / "silo_stability_silo").string();
+  s.out_dir = silo::test::scratch("stability_silo").string();
   std::filesystem::remove_all(s.out_dir);
-  const auto r = run_silo(s, SiloOptions{.quiet = true});
+  SiloOptions quiet;
+  quiet.quiet = true;
+  const auto r = run_silo(s, quiet);
   CHECK(r.exit_code == exit_numerical_failure);
   CHECK(r.message.find("safe") != std::string::npos);
   TrajectoryReader in(s.out_dir + "/traj.bin");

@@ -15,6 +15,7 @@
 #include <unistd.h>
 
 #include "rng.hpp"
+#include "scratch.hpp"
 #include "trajectory.hpp"
 
 using namespace silo;
@@ -22,7 +23,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const fs::path dir = fs::temp_directory_path() / "silo_format";
+const fs::path dir = silo::test::scratch("format");
 
 TrajectoryHeader header(std::uint32_t n, Precision q = {}) {
   TrajectoryHeader h;

@@ -13,6 +13,7 @@
 #include "geometry.hpp"
 #include "recorder.hpp"
 #include "rng.hpp"
+#include "scratch.hpp"
 #include "support.hpp"
 #include "synthetic.hpp"
 
@@ -25,7 +26,7 @@ using silo::test::write_trajectory;
 
 namespace {
 
-const fs::path dir = fs::temp_directory_path() / "silo_analysis";
+const fs::path dir = silo::test::scratch("analysis");
 
 double gaussian(Rng& rng) { // Box-Muller
   const double u = 1.0 - rng.uniform(), v = rng.uniform();

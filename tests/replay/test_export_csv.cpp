@@ -9,13 +9,14 @@
 #include <sstream>
 #include <sys/wait.h>
 
+#include "scratch.hpp"
 #include "support.hpp"
 
 using namespace silo;
 
 TEST_CASE("CSV export is lossless and starts with the start-up state", "[replay][export]") {
   namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / "silo_export";
+  const fs::path dir = silo::test::scratch("export");
   fs::create_directories(dir);
   Scene s = load_scene(test::reference_dir() + "/cases/pile_gravity.toml");
   s.steps = 300;
@@ -62,7 +63,7 @@ TEST_CASE("CSV export is lossless and starts with the start-up state", "[replay]
 
 TEST_CASE("silo_replay refuses a missing or foreign file with exit code 2", "[replay][export]") {
   namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / "silo_export";
+  const fs::path dir = silo::test::scratch("export");
   fs::create_directories(dir);
   const auto bad = (dir / "not_a_trajectory.bin").string();
   std::ofstream(bad) << "hello, this is not a trajectory";

@@ -16,6 +16,7 @@
 
 #include "trajectory.hpp"
 
+#include "scratch.hpp"
 #include "support.hpp"
 
 namespace fs = std::filesystem;
@@ -25,7 +26,7 @@ using silo::test::slurp;
 
 namespace {
 
-const fs::path dir = fs::temp_directory_path() / "silo_exports";
+const fs::path dir = silo::test::scratch("exports");
 
 // A small silo run of the model ("quasi2d", the silo scenes' default, or "planar"), once per
 // test process and model (each test case runs in its own process under ctest, possibly in

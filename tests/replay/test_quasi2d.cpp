@@ -16,6 +16,7 @@
 #include "geometry.hpp"
 #include "recorder.hpp"
 #include "rng.hpp"
+#include "scratch.hpp"
 #include "support.hpp"
 #include "synthetic.hpp"
 
@@ -29,7 +30,7 @@ using silo::test::write_trajectory;
 
 namespace {
 
-const fs::path dir = fs::temp_directory_path() / "silo_quasi2d";
+const fs::path dir = silo::test::scratch("quasi2d");
 constexpr double pi = std::numbers::pi;
 
 // The lens shared by two discs of radii a, b whose centres are s apart (|a - b| < s < a + b):

@@ -14,6 +14,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "scratch.hpp"
 #include "support.hpp"
 
 namespace fs = std::filesystem;
@@ -23,7 +24,7 @@ using silo::test::slurp;
 
 namespace {
 
-const fs::path dir = fs::temp_directory_path() / "silo_replay_cli";
+const fs::path dir = silo::test::scratch("replay_cli");
 
 // A 20 d x 40 d silo of 400 particles, lossless, stride 1, with the engine's collision count;
 // the silo scenes' default model (quasi2d) unless model is given. Runs are shared by the test
