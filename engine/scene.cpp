@@ -313,10 +313,14 @@ Scene parse_scene(const std::string& text, const std::string& name) {
     s.every_steps = p.count(*o, "output", "every_steps", s.every_steps, 1);
   }
   if (auto* nb = p.table(root, "", "neighbour")) {
-    p.keys(*nb, "neighbour", {"skin", "rebuild_every_step", "sort_every"});
+    p.keys(*nb, "neighbour", {"skin", "rebuild_every_step", "sort_every", "pair_order"});
     s.skin = p.number(*nb, "neighbour", "skin", s.skin, non_negative);
     s.rebuild_every_step = p.boolean(*nb, "neighbour", "rebuild_every_step", s.rebuild_every_step);
     s.sort_every = p.count(*nb, "neighbour", "sort_every", s.sort_every, 0);
+    s.pair_order = p.string(*nb, "neighbour", "pair_order", s.pair_order);
+    if (s.pair_order != "auto" && s.pair_order != "list" && s.pair_order != "memory")
+      p.fail(nb->get("pair_order"), "neighbour.pair_order", "\"" + s.pair_order + "\"",
+             "must be \"auto\", \"list\" or \"memory\"");
   }
   if (auto* kt = p.table(root, "", "kernels")) {
     p.keys(*kt, "kernels", {"simd"});
@@ -573,7 +577,7 @@ std::string Scene::resolved_toml() const {
   o << "\n";
   o << "[neighbour]\nskin = " << fmt(resolved_skin())
     << "\nrebuild_every_step = " << (rebuild_every_step ? "true" : "false")
-    << "\nsort_every = " << sort_every << "\n";
+    << "\nsort_every = " << sort_every << "\npair_order = \"" << pair_order << "\"\n";
   o << "[kernels]\nsimd = " << (simd ? "true" : "false") << "\n";
   o << "[checks]\ninitial_overlap_max = " << fmt(initial_overlap_max)
     << "\nmax_overlap = " << (max_overlap_ratio > 0 ? fmt(max_overlap_ratio) : "\"auto\"")

@@ -92,6 +92,7 @@ struct Scene {
   bool rebuild_every_step = false;
   bool simd = true;                  // the SIMD pair kernel (false: the scalar one; same bits)
   std::uint64_t sort_every = 1000;   // steps between reorderings along the cell grid; 0: never
+  std::string pair_order = "auto";   // "auto", "list" or "memory" (WorldConfig::PairOrder)
   double initial_overlap_max = 0.01; // largest initial overlap, fraction of the smaller radius
   // overlap / radius that stops a run as a numerical failure; 0: derived from the scene's
   // fastest impact and its weight (engine/stability.hpp)

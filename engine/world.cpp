@@ -299,10 +299,58 @@ void World::rebuild_wall_lists() {
   }
 }
 
-void World::build_shares() {
+bool World::memory_order() const {
+  using O = WorldConfig::PairOrder;
+  return config_.pair_order == O::memory ||
+         (config_.pair_order == O::automatic && p_.size() >= config_.local_order_from);
+}
+
+void World::order_pairs() {
+  // A pair may run once it is the next one of both its particles (each particle's pairs in
+  // the list's order, ascending partner id). The particles are visited in memory order, each
+  // running its pairs; a pair whose other particle has an earlier one waiting runs that one
+  // first (a chain back along the list's order, which the list itself shows to have an end).
+  // So each particle still sums in the list's order, and the gathers follow memory.
+  const auto pi = pairs_.first(), pj = pairs_.second();
+  const std::size_t np = pi.size(), n = p_.size();
+  incidence_start_.assign(n + 1, 0);
+  for (std::size_t k = 0; k < np; ++k) ++incidence_start_[pi[k] + 1], ++incidence_start_[pj[k] + 1];
+  for (std::size_t p = 0; p < n; ++p) incidence_start_[p + 1] += incidence_start_[p];
+  order_next_.assign(incidence_start_.begin(), incidence_start_.end() - 1);
+  incidence_.resize(2 * np);
+  for (std::size_t k = 0; k < np; ++k) { // in list order: each particle's in ascending partner id
+    incidence_[order_next_[pi[k]]++] = std::uint32_t(k);
+    incidence_[order_next_[pj[k]]++] = std::uint32_t(k);
+  }
+  order_next_.assign(incidence_start_.begin(), incidence_start_.end() - 1); // next pending
+  order_.clear();
+  order_.reserve(np);
+  for (std::size_t p = 0; p < n; ++p) {
+    while (order_next_[p] < incidence_start_[p + 1]) {
+      order_stack_.assign(1, incidence_[order_next_[p]]);
+      while (!order_stack_.empty()) {
+        const std::uint32_t k = order_stack_.back(), a = pi[k], b = pj[k];
+        const std::uint32_t first_a = incidence_[order_next_[a]],
+                            first_b = incidence_[order_next_[b]];
+        if (first_a != k) {
+          order_stack_.push_back(first_a);
+        } else if (first_b != k) {
+          order_stack_.push_back(first_b);
+        } else {
+          order_.push_back(k);
+          ++order_next_[a], ++order_next_[b];
+          order_stack_.pop_back();
+        }
+      }
+    }
+  }
+}
+
+void World::build_shares(std::size_t nt) {
+  sync_pairs(); // shares for another number of threads may be ahead of the list
   // Each share's range of particles: even while the threads' paces are unknown, then inverse
   // to them (the cut changes no bit, only who adds what).
-  const std::size_t nt = range_count(), n = p_.size();
+  const std::size_t n = p_.size();
   if (share_pace_.size() != nt) share_pace_.assign(nt, 0.0);
   bool known = true;
   for (double p : share_pace_) known = known && p > 0.0;
@@ -318,17 +366,20 @@ void World::build_shares() {
             ? std::uint32_t(n)
             : std::uint32_t(std::min<double>(double(n), std::round(double(n) * before / total)));
   }
+  const bool by_memory = memory_order();
+  if (by_memory) order_pairs();
   const auto pi = pairs_.first(), pj = pairs_.second();
   const auto v = pairs_.view();
   const bool spatial = p_.spatial;
-  const std::size_t width = simd_width();
-#pragma omp parallel for schedule(static, 1) num_threads(nt)
+  const std::size_t width = simd_width(), np = pi.size();
+#pragma omp parallel for schedule(static, 1) num_threads(nt) if (nt > 1)
   for (std::size_t t = 0; t < nt; ++t) {
     Share& s = shares_[t];
     const Owned own{s.lo, s.hi};
     for (auto* a : {&s.i, &s.j, &s.at}) a->clear();
     for (auto* a : {&s.sx, &s.sz, &s.sy}) a->clear();
-    for (std::size_t k = 0; k < pi.size(); ++k) {
+    for (std::size_t u = 0; u < np; ++u) {
+      const std::size_t k = by_memory ? order_[u] : u;
       if (!own.has(pi[k]) && !own.has(pj[k])) continue;
       s.i.push_back(pi[k]), s.j.push_back(pj[k]), s.at.push_back(std::uint32_t(k));
       s.sx.push_back(v.sx[k]), s.sz.push_back(v.sz[k]);
@@ -506,18 +557,22 @@ StepFailure World::compute_forces(bool update_shear, const Scan* scanned, bool k
   const std::size_t threads = pass_threads(), n = p_.size();
   const bool watching = begin_pass(threads, kick_after);
   if (threads == 1) {
-    sync_pairs();
+    // The list itself, or one share of every pair in memory order.
+    const bool by_memory = memory_order();
+    if (by_memory && !shares_fit(1)) build_shares(1);
+    if (!by_memory) sync_pairs();
+    const PairListView list = by_memory ? shares_[0].view() : pairs_.view();
+    if (by_memory) shares_ahead_ = true;
     zero_forces(0, n);
     const auto forces = p_.forces();
-    range_stats_[0] = config_.simd
-                          ? pair_forces_simd(config_.pair_law, p_.state(), pairs_.view(), forces, 0,
-                                             pairs_.size(), config_.dt, update_shear)
-                          : pair_forces(config_.pair_law, p_.state(), pairs_.view(), forces,
-                                        config_.dt, update_shear);
+    range_stats_[0] = config_.simd ? pair_forces_simd(config_.pair_law, p_.state(), list, forces, 0,
+                                                      list.i.size(), config_.dt, update_shear)
+                                   : pair_forces(config_.pair_law, p_.state(), list, forces,
+                                                 config_.dt, update_shear);
     range_walls(0, 0, n, update_shear);
     if (kick_after) range_kick(0, 0, n, watching);
   } else {
-    if (!shares_fit(threads)) build_shares();
+    if (!shares_fit(threads)) build_shares(threads);
     shares_ahead_ = true;
 #pragma omp parallel num_threads(threads)
     owned_forces(update_shear, kick_after, watching);

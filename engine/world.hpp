@@ -29,6 +29,14 @@ struct WorldConfig {
   bool rebuild_every_step = false; // otherwise when a particle moved more than skin/2
   double max_overlap_ratio = 0.5;  // delta / R beyond this is a numerical failure
   bool simd = true;                // the SIMD pair kernel (bitwise equal to the scalar one)
+  // The order the pairs run in (no bit depends on it: every particle sums its pairs in the
+  // ascending order of its partners' stable ids in both): the list's own (stable-id keys),
+  // or an order that follows memory (cell order), so that the gathers stay in cache where
+  // the ids have lost their relation to the positions (a silo after re-insertion). automatic:
+  // the memory order beyond local_order_from particles.
+  enum class PairOrder { automatic, list, memory };
+  PairOrder pair_order = PairOrder::automatic;
+  std::size_t local_order_from = 32768;
 };
 
 // What went wrong in a step, if anything. The state is left as it was computed.
@@ -202,7 +210,12 @@ private:
   bool shares_valid_ = false;         // built from pairs_ as it is now
   mutable bool shares_ahead_ = false; // their shear is newer than pairs_'
   std::vector<double> share_pace_;    // seconds per owned particle, by share (averaged)
-  void build_shares();
+  void build_shares(std::size_t threads);
+  // Whether the pairs run in memory order (WorldConfig::pair_order), and that order: every
+  // index of pairs_ once, each particle's pairs in the list's order (ascending partner id).
+  bool memory_order() const;
+  std::vector<std::uint32_t> order_, order_next_, order_stack_, incidence_, incidence_start_;
+  void order_pairs();
   bool shares_fit(std::size_t threads) const {
     return shares_valid_ && shares_.size() == threads;
   }

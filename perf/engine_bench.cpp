@@ -4,9 +4,11 @@
 //  2. the cost per particle-step of a settled bed from 10^3 to 10^6 particles (a lattice-plus-
 //     jitter packing in a box of aspect 2 under gravity, scalar and SIMD).
 //
-//   engine_bench [--max N] [--steps-budget PARTICLE_STEPS]
+//   engine_bench [--min N] [--max N] [--steps-budget PARTICLE_STEPS]
+//                [--kernel both|simd|scalar] [--mixed-ids] [--pair-order auto|list|memory]
 //
 // perf/engine_bench.sh runs it with the silo scenes; results in docs/speed.md.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -29,19 +31,26 @@ double now() {
 
 // A hexagonal lattice compressed to a spacing of 0.9995 d with jitter of 2e-4 d (so every
 // neighbour starts in contact, as in a settled bed: three contacts per particle), filling a box
-// of aspect about 2 that holds n particles, with three plane walls.
-World bed(std::size_t n, bool simd, std::uint64_t seed) {
+// of aspect about 2 that holds n particles, with three plane walls. The stable ids follow the
+// lattice (a fresh packing), or with mixed_ids are shuffled (a silo long after its opening:
+// re-insertion leaves the ids unrelated to the positions, and the pairs' list, in id order,
+// then gathers from anywhere in memory).
+World bed(std::size_t n, bool simd, std::uint64_t seed, bool mixed_ids = false,
+          WorldConfig::PairOrder order = WorldConfig::PairOrder::automatic) {
   const double d = 1e-3, a = 0.9995 * d, hz = a * std::sqrt(3.0) / 2;
   const std::size_t per_row = std::max<std::size_t>(4, std::size_t(std::sqrt(double(n) / 2.3)));
   const double width = (double(per_row) + 0.5) * a + 1e-4 * d;
   std::mt19937_64 g(seed);
   std::uniform_real_distribution<double> u(-2e-4 * d, 2e-4 * d);
+  std::vector<std::uint32_t> ids(n);
+  for (std::size_t k = 0; k < n; ++k) ids[k] = std::uint32_t(k);
+  if (mixed_ids) std::shuffle(ids.begin(), ids.end(), g);
   Particles p;
   for (std::size_t k = 0; k < n; ++k) {
     const std::size_t row = k / per_row, col = k % per_row;
     const double x = 0.5 * d + double(col) * a + (row % 2 ? 0.5 * a : 0.0) + u(g);
     const double z = 0.5 * d + 1e-4 * d + double(row) * hz + u(g);
-    p.add(std::uint32_t(k), {x, 0.0, z}, {}, {}, 0.5 * d, sphere_mass(0.5 * d, 2500.0));
+    p.add(ids[k], {x, 0.0, z}, {}, {}, 0.5 * d, sphere_mass(0.5 * d, 2500.0));
   }
   std::vector<Wall> walls = {{Wall::Kind::plane, {0, 0}, {1, 0}, {}, {}},
                              {Wall::Kind::plane, {width, 0}, {-1, 0}, {}, {}},
@@ -53,6 +62,7 @@ World bed(std::size_t n, bool simd, std::uint64_t seed) {
   c.dt = 1e-5;
   c.skin = 0.1 * d;
   c.simd = simd;
+  c.pair_order = order;
   return World(std::move(p), walls, c);
 }
 
@@ -89,11 +99,32 @@ Pairs random_pairs(std::size_t pairs) {
 } // namespace
 
 int main(int argc, char** argv) {
-  std::size_t max_n = 1000000;
+  std::size_t min_n = 1000, max_n = 1000000;
   double budget = 3e7;
-  for (int k = 1; k + 1 < argc; k += 2) {
-    if (!std::strcmp(argv[k], "--max")) max_n = std::stoul(argv[k + 1]);
-    if (!std::strcmp(argv[k], "--steps-budget")) budget = std::stod(argv[k + 1]);
+  std::string kernel = "both";
+  bool mixed_ids = false;
+  auto order = WorldConfig::PairOrder::automatic;
+  for (int k = 1; k < argc; ++k) {
+    const bool value = k + 1 < argc;
+    if (!std::strcmp(argv[k], "--mixed-ids"))
+      mixed_ids = true;
+    else if (value && !std::strcmp(argv[k], "--min"))
+      min_n = std::stoul(argv[++k]);
+    else if (value && !std::strcmp(argv[k], "--max"))
+      max_n = std::stoul(argv[++k]);
+    else if (value && !std::strcmp(argv[k], "--steps-budget"))
+      budget = std::stod(argv[++k]);
+    else if (value && !std::strcmp(argv[k], "--kernel"))
+      kernel = argv[++k];
+    else if (value && !std::strcmp(argv[k], "--pair-order")) {
+      const std::string o = argv[++k];
+      order = o == "list"     ? WorldConfig::PairOrder::list
+              : o == "memory" ? WorldConfig::PairOrder::memory
+                              : WorldConfig::PairOrder::automatic;
+    } else {
+      std::fprintf(stderr, "engine_bench: unknown argument %s (see the file's head)\n", argv[k]);
+      return 2;
+    }
   }
   std::printf("SIMD instruction set dispatched here: %s (%zu doubles per batch)\n\n",
               simd_arch().c_str(), simd_width());
@@ -126,9 +157,10 @@ int main(int argc, char** argv) {
   // 2. Cost per particle-step of a bed against its size.
   std::printf("\n| particles | kernel | steps | contacts per particle | particle-steps/s | ns per "
               "particle-step |\n|---|---|---|---|---|---|\n");
-  for (std::size_t n = 1000; n <= max_n; n *= 10) {
+  for (std::size_t n = min_n; n <= max_n; n *= 10) {
     for (bool simd : {false, true}) {
-      World w = bed(n, simd, 3);
+      if (kernel != "both" && (kernel == "simd") != simd) continue;
+      World w = bed(n, simd, 3, mixed_ids, order);
       if (w.setup_forces().failed) return 1;
       // Let the lattice take its load first (contacts form under gravity), then time.
       const std::uint64_t warm = 200;

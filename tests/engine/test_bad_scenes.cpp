@@ -121,6 +121,8 @@ TEST_CASE("bad scenes are refused with a message naming file, key, value and ran
       {"wall_kind", "type = \"segment\"", "type = \"circle\"", "walls[1].type", "circle",
        "\"plane\" or \"segment\""},
       {"not_toml", "steps = 60", "steps = = 60", "", "", "not valid TOML"},
+      {"pair_order", "steps = 60", "steps = 60\n[neighbour]\npair_order = \"fast\"",
+       "neighbour.pair_order", "fast", "\"auto\", \"list\" or \"memory\""},
   };
   for (const auto& c : cases) {
     const auto o = run(replace(good, c.from, c.to), c.name);

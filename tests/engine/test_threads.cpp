@@ -1,6 +1,7 @@
 // Deterministic threads: a bed of 20000 particles (several chunks of pairs and particles, so
 // that every parallel loop is split) stepped on 1, 2 and 3 threads, and with the scalar
-// kernel, gives the same bits: positions, velocities, spins, forces and shear.
+// kernel, gives the same bits: positions, velocities, spins, forces and shear; and so do the
+// pairs run in the list's order and in memory order (WorldConfig::pair_order).
 #include <catch2/catch.hpp>
 
 #include <algorithm>
@@ -22,7 +23,9 @@ namespace {
 
 // A loaded bed; spatial: the quasi-2D model, centres spread across a box 1.1 d deep with
 // in-plane spin axes and out-of-plane velocities, front and back walls.
-World bed(bool simd, bool spatial, std::size_t n = 20000) {
+using Order = WorldConfig::PairOrder;
+
+World bed(bool simd, bool spatial, std::size_t n = 20000, Order order = Order::automatic) {
   const double d = 1e-3, a = 0.9995 * d, hz = a * std::sqrt(3.0) / 2;
   const std::size_t per_row = 100;
   std::mt19937_64 g(5);
@@ -57,6 +60,7 @@ World bed(bool simd, bool spatial, std::size_t n = 20000) {
   c.dt = 1e-5;
   c.skin = 0.1 * d;
   c.simd = simd;
+  c.pair_order = order;
   return World(std::move(p), walls, c);
 }
 
@@ -76,13 +80,14 @@ std::vector<double> bits(const World& w, bool spatial) {
   return out;
 }
 
-std::vector<double> state_after(int threads, bool simd, bool spatial = false) {
+std::vector<double> state_after(int threads, bool simd, bool spatial = false,
+                                Order order = Order::automatic) {
 #ifdef _OPENMP
   omp_set_num_threads(threads);
 #else
   (void)threads;
 #endif
-  World w = bed(simd, spatial);
+  World w = bed(simd, spatial, 20000, order);
   REQUIRE_FALSE(w.setup_forces().failed);
   for (int s = 0; s < 300; ++s) {
     if (s == 150) w.sort_by_cells();
@@ -96,14 +101,15 @@ std::vector<double> state_after(int threads, bool simd, bool spatial = false) {
 // every placement, instead of the list's update. sizes: the candidate list's size after each
 // step.
 std::vector<double> placed_after(int threads, bool rebuild, bool spatial,
-                                 std::vector<std::size_t>* sizes = nullptr) {
+                                 std::vector<std::size_t>* sizes = nullptr,
+                                 Order order = Order::automatic) {
 #ifdef _OPENMP
   omp_set_num_threads(threads);
 #else
   (void)threads;
 #endif
   const double d = 1e-3;
-  World w = bed(true, spatial, 3000);
+  World w = bed(true, spatial, 3000, order);
   REQUIRE_FALSE(w.setup_forces().failed);
   for (int s = 0; s < 300; ++s) {
     if (s % 10 == 0 && s < 250) {
@@ -186,6 +192,27 @@ TEST_CASE("quasi-2D: 1, 2 and 3 threads and the scalar kernel give the same bits
 #endif
 }
 
+TEST_CASE("the pairs in memory order give the bits of the list's order, on 1-3 threads",
+          "[engine][threads]") {
+  // Ids shuffled against memory (bed()): the two orders differ. Each particle sums its pairs
+  // in ascending partner id in both, so no bit may change.
+  for (const bool spatial : {false, true}) {
+    INFO((spatial ? "quasi-2D" : "planar"));
+    const auto list = state_after(1, true, spatial, Order::list);
+    CHECK(list.back() > 30000);
+    for (int threads : {1, 2, 3}) {
+      INFO(threads << " threads");
+      const auto memory = state_after(threads, true, spatial, Order::memory);
+      CHECK(std::memcmp(list.data(), memory.data(), list.size() * sizeof(double)) == 0);
+    }
+    const auto scalar = state_after(1, false, spatial, Order::memory);
+    CHECK(std::memcmp(list.data(), scalar.data(), list.size() * sizeof(double)) == 0);
+  }
+#ifdef _OPENMP
+  omp_set_num_threads(omp_get_num_procs());
+#endif
+}
+
 TEST_CASE("placed particles: the list's update gives the bits of a full rebuild, on 1-3 threads",
           "[engine][threads]") {
   for (const bool spatial : {false, true}) {
@@ -200,6 +227,11 @@ TEST_CASE("placed particles: the list's update gives the bits of a full rebuild,
     for (int threads : {2, 3}) {
       const auto many = placed_after(threads, false, spatial);
       INFO(threads << " threads");
+      CHECK(std::memcmp(full.data(), many.data(), full.size() * sizeof(double)) == 0);
+    }
+    for (int threads : {1, 2, 3}) { // the pairs in memory order, through the list's updates
+      const auto many = placed_after(threads, false, spatial, nullptr, Order::memory);
+      INFO(threads << " threads, memory order");
       CHECK(std::memcmp(full.data(), many.data(), full.size() * sizeof(double)) == 0);
     }
   }
