@@ -306,11 +306,13 @@ bool World::memory_order() const {
 }
 
 void World::order_pairs() {
-  // A pair may run once it is the next one of both its particles (each particle's pairs in
-  // the list's order, ascending partner id). The particles are visited in memory order, each
-  // running its pairs; a pair whose other particle has an earlier one waiting runs that one
-  // first (a chain back along the list's order, which the list itself shows to have an end).
-  // So each particle still sums in the list's order, and the gathers follow memory.
+  // Kahn's order of the pairs under each particle's order (the list's: ascending partner id),
+  // swept along memory. A pair may run once it is the next one of both its particles and both
+  // have been swept; the sweep's particle p tries its next pair, and each pair that runs tries
+  // the next pairs of its two particles. So a pair runs as soon as the sweep has passed both
+  // its particles and they are free, close behind the sweep: the gathers stay in cache. Every
+  // pair runs (the list's first pair not yet run is always free once swept, and the last of its
+  // particles' earlier pairs to run tries it).
   const auto pi = pairs_.first(), pj = pairs_.second();
   const std::size_t np = pi.size(), n = p_.size();
   incidence_start_.assign(n + 1, 0);
@@ -322,28 +324,26 @@ void World::order_pairs() {
     incidence_[order_next_[pi[k]]++] = std::uint32_t(k);
     incidence_[order_next_[pj[k]]++] = std::uint32_t(k);
   }
-  order_next_.assign(incidence_start_.begin(), incidence_start_.end() - 1); // next pending
+  order_next_.assign(incidence_start_.begin(), incidence_start_.end() - 1); // next to run
   order_.clear();
   order_.reserve(np);
-  for (std::size_t p = 0; p < n; ++p) {
-    while (order_next_[p] < incidence_start_[p + 1]) {
-      order_stack_.assign(1, incidence_[order_next_[p]]);
-      while (!order_stack_.empty()) {
-        const std::uint32_t k = order_stack_.back(), a = pi[k], b = pj[k];
-        const std::uint32_t first_a = incidence_[order_next_[a]],
-                            first_b = incidence_[order_next_[b]];
-        if (first_a != k) {
-          order_stack_.push_back(first_a);
-        } else if (first_b != k) {
-          order_stack_.push_back(first_b);
-        } else {
-          order_.push_back(k);
-          ++order_next_[a], ++order_next_[b];
-          order_stack_.pop_back();
-        }
-      }
+  auto next = [&](std::uint32_t q) {
+    return order_next_[q] < incidence_start_[q + 1] ? incidence_[order_next_[q]] : ~0u;
+  };
+  for (std::uint32_t p = 0; p < n; ++p) {
+    order_stack_.assign(1, next(p));
+    while (!order_stack_.empty()) {
+      const std::uint32_t k = order_stack_.back();
+      order_stack_.pop_back();
+      if (k == ~0u) continue;
+      const std::uint32_t a = pi[k], b = pj[k];
+      if (a > p || b > p || next(a) != k || next(b) != k) continue; // not swept, or not free
+      order_.push_back(k);
+      ++order_next_[a], ++order_next_[b];
+      order_stack_.push_back(next(a)), order_stack_.push_back(next(b));
     }
   }
+  if (order_.size() != np) throw std::logic_error("order_pairs(): a pair was left out");
 }
 
 void World::build_shares(std::size_t nt) {
