@@ -4,7 +4,8 @@
 # and SIMD: particle-steps per second of the warm-up phase (30000 steps of discharge with
 # re-insertion after a settled packing, made once per size), from summary.json; then
 # perf/engine_bench (kernel micro-benchmarks and the bed from 1e3 to 1e6 particles, 1 and 2
-# threads). About 15 minutes on 2 cores.
+# threads; then the bed's SIMD rows again with its ids shuffled, as a silo's are after
+# re-insertion). About 20 minutes on 2 cores.
 #   perf/engine_bench.sh [BUILD_DIR] [OUT_DIR]
 set -euo pipefail
 build=${1:-build}
@@ -46,5 +47,8 @@ echo
 for t in 1 2; do
   echo "OMP_NUM_THREADS=$t:"
   OMP_NUM_THREADS=$t "$build/perf/engine_bench"
+  echo
+  echo "OMP_NUM_THREADS=$t, ids shuffled:"
+  OMP_NUM_THREADS=$t "$build/perf/engine_bench" --kernel simd --mixed-ids
   echo
 done
