@@ -6,6 +6,9 @@
 //
 //   engine_bench [--min N] [--max N] [--steps-budget PARTICLE_STEPS]
 //                [--kernel both|simd|scalar] [--mixed-ids] [--pair-order auto|list|memory]
+//                [--rebuild-every K]
+// --rebuild-every K: a full rebuild of the neighbour lists every K timed steps, as a flowing
+// silo rebuilds (every 20-40 steps in discharge; a bed at rest hardly ever does).
 //
 // perf/engine_bench.sh runs it with the silo scenes; results in docs/speed.md.
 #include <algorithm>
@@ -103,6 +106,7 @@ int main(int argc, char** argv) {
   double budget = 3e7;
   std::string kernel = "both";
   bool mixed_ids = false;
+  std::uint64_t rebuild_every = 0;
   auto order = WorldConfig::PairOrder::automatic;
   for (int k = 1; k < argc; ++k) {
     const bool value = k + 1 < argc;
@@ -116,6 +120,8 @@ int main(int argc, char** argv) {
       budget = std::stod(argv[++k]);
     else if (value && !std::strcmp(argv[k], "--kernel"))
       kernel = argv[++k];
+    else if (value && !std::strcmp(argv[k], "--rebuild-every"))
+      rebuild_every = std::stoull(argv[++k]);
     else if (value && !std::strcmp(argv[k], "--pair-order")) {
       const std::string o = argv[++k];
       order = o == "list"     ? WorldConfig::PairOrder::list
@@ -169,6 +175,7 @@ int main(int argc, char** argv) {
       const double t0 = now();
       for (std::uint64_t k = 0; k < steps; ++k) {
         if (k % 1000 == 999) w.sort_by_cells();
+        if (rebuild_every && k % rebuild_every == rebuild_every - 1) w.force_rebuild();
         if (w.step().failed) {
           std::printf("numerical failure at n = %zu\n", n);
           return 1;
