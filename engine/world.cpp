@@ -167,13 +167,6 @@ bool World::list_stale() const {
          wall_near_.size() != walls_.size();
 }
 
-bool World::finite(std::size_t i) const {
-  return std::isfinite(p_.x[i]) && std::isfinite(p_.z[i]) && std::isfinite(p_.vx[i]) &&
-         std::isfinite(p_.vz[i]) && std::isfinite(p_.w[i]) &&
-         (!p_.spatial || (std::isfinite(p_.y[i]) && std::isfinite(p_.vy[i]) &&
-                          std::isfinite(p_.wx[i]) && std::isfinite(p_.wz[i])));
-}
-
 Anchors World::anchors() const {
   // The displacement test only where the list may still hold (else a rebuild is due anyway).
   if (list_stale()) return {};
@@ -540,7 +533,8 @@ StepFailure World::compute_forces(bool update_shear, const Scan* scanned, bool k
   }
   if (scanned->bad.load()) {
     std::size_t i = 0;
-    while (finite(i)) ++i; // the first one, whatever the threads
+    const auto state = p_.state();
+    while (finite_state(state, i)) ++i; // the first one, whatever the threads
     char buf[200];
     std::snprintf(buf, sizeof buf, "particle %u has a non-finite position or velocity at step %llu",
                   p_.id[i], (unsigned long long)step_);

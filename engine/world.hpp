@@ -170,7 +170,6 @@ private:
   struct Scan {
     std::atomic<bool> bad{false}, moved{false};
   };
-  bool finite(std::size_t i) const;
   // A rebuild is due whatever the particles moved (asked for, or the lists do not fit).
   bool list_stale() const;
   // scan_state() of the particles [begin, end) against the anchors (none while the lists are

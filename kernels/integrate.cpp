@@ -56,16 +56,11 @@ void drift(const ParticleState& p, double dt) {
 }
 
 StateScan scan_state(const ParticleState& p, const Anchors& anchors) {
-  using std::isfinite;
   StateScan out;
   const std::size_t n = p.x.size();
   const bool spatial = p.spatial(), test_moved = !anchors.x.empty();
   for (std::size_t i = 0; i < n; ++i) {
-    const bool finite = isfinite(p.x[i]) && isfinite(p.z[i]) && isfinite(p.vx[i]) &&
-                        isfinite(p.vz[i]) && isfinite(p.w[i]) &&
-                        (!spatial || (isfinite(p.y[i]) && isfinite(p.vy[i]) && isfinite(p.wx[i]) &&
-                                      isfinite(p.wz[i])));
-    out.bad = out.bad || !finite;
+    out.bad = out.bad || !finite_state(p, i);
     if (test_moved) {
       const double dx = p.x[i] - anchors.x[i], dz = p.z[i] - anchors.z[i];
       const double dy = spatial ? p.y[i] - anchors.y[i] : 0.0;

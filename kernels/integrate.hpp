@@ -3,6 +3,7 @@
 //   v += dt/2 F/m ; w += dt/2 T/I ; x += dt v     with I = 2/5 m R^2 (sphere inertia).
 // The factors are formed in LIGGGHTS' order (dtf / m, (dtf / 0.4) / (R R m)) so that the
 // arithmetic matches it to the last bit.
+#include <cmath>
 #include <span>
 
 #include "particle_view.hpp"
@@ -33,5 +34,14 @@ inline void merge(StateScan& a, const StateScan& b) {
   a.bad = a.bad || b.bad, a.moved = a.moved || b.moved;
 }
 StateScan scan_state(const ParticleState& p, const Anchors& anchors);
+
+// scan_state()'s test of one particle: every position, velocity and spin finite.
+inline bool finite_state(const ParticleState& p, std::size_t i) {
+  using std::isfinite;
+  return isfinite(p.x[i]) && isfinite(p.z[i]) && isfinite(p.vx[i]) && isfinite(p.vz[i]) &&
+         isfinite(p.w[i]) &&
+         (!p.spatial() ||
+          (isfinite(p.y[i]) && isfinite(p.vy[i]) && isfinite(p.wx[i]) && isfinite(p.wz[i])));
+}
 
 } // namespace silo
