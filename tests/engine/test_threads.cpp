@@ -80,13 +80,17 @@ std::vector<double> bits(const World& w, bool spatial) {
   return out;
 }
 
-std::vector<double> state_after(int threads, bool simd, bool spatial = false,
-                                Order order = Order::automatic) {
+void use_threads(int threads) {
 #ifdef _OPENMP
   omp_set_num_threads(threads);
 #else
   (void)threads;
 #endif
+}
+
+std::vector<double> state_after(int threads, bool simd, bool spatial = false,
+                                Order order = Order::automatic) {
+  use_threads(threads);
   World w = bed(simd, spatial, 20000, order);
   REQUIRE_FALSE(w.setup_forces().failed);
   for (int s = 0; s < 300; ++s) {
@@ -103,11 +107,7 @@ std::vector<double> state_after(int threads, bool simd, bool spatial = false,
 std::vector<double> placed_after(int threads, bool rebuild, bool spatial,
                                  std::vector<std::size_t>* sizes = nullptr,
                                  Order order = Order::automatic) {
-#ifdef _OPENMP
-  omp_set_num_threads(threads);
-#else
-  (void)threads;
-#endif
+  use_threads(threads);
   const double d = 1e-3;
   World w = bed(true, spatial, 3000, order);
   REQUIRE_FALSE(w.setup_forces().failed);
