@@ -193,10 +193,11 @@ private:
   std::vector<std::vector<std::uint32_t>> wall_near_; // per wall: particles within reach
   static constexpr std::size_t chunk = 1024;          // fixed: results do not depend on the threads
   // The pairs by owner, when threads share the force evaluation: share t owns the particles
-  // [lo, hi) (memory order) and runs, in list order, every pair that has a particle of its
-  // own, with its own copy of the pair's shear, adding forces to its own particles only. Each
-  // particle thus sums its pairs in list order, as on one thread, with no sums after. A pair
-  // across two owners runs in both, from the same values to the same values.
+  // [lo, hi) (memory order) and runs, in list order (or in memory order, order_), every pair
+  // that has a particle of its own, with its own copy of the pair's shear, adding forces to its
+  // own particles only. Each particle thus sums its pairs in list order, as on one thread, with
+  // no sums after. A pair across two owners runs in both, from the same values to the same
+  // values. In memory order one thread runs a single share of every pair.
   struct Share {
     std::uint32_t lo = 0, hi = 0;
     std::vector<std::uint32_t> i, j, at; // at: the pair's index in pairs_
