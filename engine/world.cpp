@@ -308,32 +308,38 @@ void World::order_pairs() {
   // particles' earlier pairs to run tries it).
   const auto pi = pairs_.first(), pj = pairs_.second();
   const std::size_t np = pi.size(), n = p_.size();
+  constexpr std::uint32_t second = 1u
+                                   << 31; // memory indices stay below (Particles' ids are 32-bit)
+  if (n >= second) throw std::length_error("order_pairs(): more than 2^31 particles");
   incidence_start_.assign(n + 1, 0);
   for (std::size_t k = 0; k < np; ++k) ++incidence_start_[pi[k] + 1], ++incidence_start_[pj[k] + 1];
   for (std::size_t p = 0; p < n; ++p) incidence_start_[p + 1] += incidence_start_[p];
   order_next_.assign(incidence_start_.begin(), incidence_start_.end() - 1);
-  incidence_.resize(2 * np);
+  incidence_.resize(2 * np), incidence_other_.resize(2 * np);
   for (std::size_t k = 0; k < np; ++k) { // in list order: each particle's in ascending partner id
-    incidence_[order_next_[pi[k]]++] = std::uint32_t(k);
-    incidence_[order_next_[pj[k]]++] = std::uint32_t(k);
+    const std::uint32_t a = order_next_[pi[k]]++, b = order_next_[pj[k]]++;
+    incidence_[a] = incidence_[b] = std::uint32_t(k);
+    incidence_other_[a] = pj[k] | second, incidence_other_[b] = pi[k];
   }
   order_next_.assign(incidence_start_.begin(), incidence_start_.end() - 1); // next to run
-  order_.clear();
-  order_.reserve(np);
-  auto next = [&](std::uint32_t q) {
-    return order_next_[q] < incidence_start_[q + 1] ? incidence_[order_next_[q]] : ~0u;
-  };
+  order_.clear(), order_i_.clear(), order_j_.clear();
+  order_.reserve(np), order_i_.reserve(np), order_j_.reserve(np);
+  // The stack holds particles whose next pair may have become free.
   for (std::uint32_t p = 0; p < n; ++p) {
-    order_stack_.assign(1, next(p));
+    order_stack_.assign(1, p);
     while (!order_stack_.empty()) {
-      const std::uint32_t k = order_stack_.back();
+      const std::uint32_t q = order_stack_.back();
       order_stack_.pop_back();
-      if (k == ~0u) continue;
-      const std::uint32_t a = pi[k], b = pj[k];
-      if (a > p || b > p || next(a) != k || next(b) != k) continue; // not swept, or not free
+      const std::uint32_t e = order_next_[q];
+      if (e == incidence_start_[q + 1]) continue; // q has run all its pairs
+      const std::uint32_t k = incidence_[e], o = incidence_other_[e], r = o & ~second;
+      if (q > p || r > p || order_next_[r] == incidence_start_[r + 1] ||
+          incidence_[order_next_[r]] != k)
+        continue; // not swept, or not free
       order_.push_back(k);
-      ++order_next_[a], ++order_next_[b];
-      order_stack_.push_back(next(a)), order_stack_.push_back(next(b));
+      order_i_.push_back(o & second ? q : r), order_j_.push_back(o & second ? r : q);
+      ++order_next_[q], ++order_next_[r];
+      order_stack_.push_back(q), order_stack_.push_back(r);
     }
   }
   if (order_.size() != np) throw std::logic_error("order_pairs(): a pair was left out");
@@ -371,10 +377,12 @@ void World::build_shares(std::size_t nt) {
     const Owned own{s.lo, s.hi};
     for (auto* a : {&s.i, &s.j, &s.at}) a->clear();
     for (auto* a : {&s.sx, &s.sz, &s.sy}) a->clear();
+    const auto oi = by_memory ? std::span<const std::uint32_t>(order_i_) : pi;
+    const auto oj = by_memory ? std::span<const std::uint32_t>(order_j_) : pj;
     for (std::size_t u = 0; u < np; ++u) {
+      if (!own.has(oi[u]) && !own.has(oj[u])) continue;
       const std::size_t k = by_memory ? order_[u] : u;
-      if (!own.has(pi[k]) && !own.has(pj[k])) continue;
-      s.i.push_back(pi[k]), s.j.push_back(pj[k]), s.at.push_back(std::uint32_t(k));
+      s.i.push_back(oi[u]), s.j.push_back(oj[u]), s.at.push_back(std::uint32_t(k));
       s.sx.push_back(v.sx[k]), s.sz.push_back(v.sz[k]);
       if (spatial) s.sy.push_back(v.sy[k]);
     }

@@ -214,7 +214,11 @@ private:
   // Whether the pairs run in memory order (WorldConfig::pair_order), and that order: every
   // index of pairs_ once, each particle's pairs in the list's order (ascending partner id).
   bool memory_order() const;
-  std::vector<std::uint32_t> order_, order_next_, order_stack_, incidence_, incidence_start_;
+  // order_: indices into pairs_; order_i_, order_j_: their particles (first(), second()).
+  std::vector<std::uint32_t> order_, order_i_, order_j_, order_next_, order_stack_;
+  // Each particle's pairs (incidence_start_ by memory index): the pair's index, and its other
+  // particle with the top bit set where that one is the pair's second.
+  std::vector<std::uint32_t> incidence_, incidence_other_, incidence_start_;
   void order_pairs();
   bool shares_fit(std::size_t threads) const {
     return shares_valid_ && shares_.size() == threads;
