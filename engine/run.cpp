@@ -27,9 +27,7 @@ World make_world(const Scene& s) {
   c.skin = s.resolved_skin();
   c.rebuild_every_step = s.rebuild_every_step;
   c.simd = s.simd;
-  c.pair_order = s.pair_order == "list"     ? WorldConfig::PairOrder::list
-                 : s.pair_order == "memory" ? WorldConfig::PairOrder::memory
-                                            : WorldConfig::PairOrder::automatic;
+  pair_order_named(s.pair_order, c.pair_order); // a name parse_scene() has checked
   c.max_overlap_ratio =
       s.max_overlap_ratio > 0.0 ? s.max_overlap_ratio : assess(s, fastest_speed(s)).overlap_limit;
   return World(std::move(p), s.all_walls(), c);

@@ -12,6 +12,7 @@
 
 #include "cell_grid.hpp"
 #include "wall_geometry.hpp"
+#include "world.hpp"
 
 namespace silo {
 
@@ -318,7 +319,8 @@ Scene parse_scene(const std::string& text, const std::string& name) {
     s.rebuild_every_step = p.boolean(*nb, "neighbour", "rebuild_every_step", s.rebuild_every_step);
     s.sort_every = p.count(*nb, "neighbour", "sort_every", s.sort_every, 0);
     s.pair_order = p.string(*nb, "neighbour", "pair_order", s.pair_order);
-    if (s.pair_order != "auto" && s.pair_order != "list" && s.pair_order != "memory")
+    WorldConfig::PairOrder order;
+    if (!pair_order_named(s.pair_order, order))
       p.fail(nb->get("pair_order"), "neighbour.pair_order", "\"" + s.pair_order + "\"",
              "must be \"auto\", \"list\" or \"memory\"");
   }

@@ -295,7 +295,7 @@ void World::rebuild_wall_lists() {
 bool World::memory_order() const {
   using O = WorldConfig::PairOrder;
   return config_.pair_order == O::memory ||
-         (config_.pair_order == O::automatic && p_.size() >= config_.local_order_from);
+         (config_.pair_order == O::automatic && p_.size() >= config_.memory_order_from);
 }
 
 void World::order_pairs() {
@@ -308,8 +308,9 @@ void World::order_pairs() {
   // particles' earlier pairs to run tries it).
   const auto pi = pairs_.first(), pj = pairs_.second();
   const std::size_t np = pi.size(), n = p_.size();
-  constexpr std::uint32_t second = 1u
-                                   << 31; // memory indices stay below (Particles' ids are 32-bit)
+  // The top bit of an entry's other particle: that one is the pair's second (memory indices
+  // stay below it).
+  constexpr std::uint32_t second = 1u << 31;
   if (n >= second) throw std::length_error("order_pairs(): more than 2^31 particles");
   incidence_start_.assign(n + 1, 0);
   for (std::size_t k = 0; k < np; ++k) ++incidence_start_[pi[k] + 1], ++incidence_start_[pj[k] + 1];

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <limits>
 #include <string>
+#include <string_view>
 #include <vector>
 #ifdef _OPENMP
 #include <omp.h>
@@ -33,11 +34,20 @@ struct WorldConfig {
   // ascending order of its partners' stable ids in both): the list's own (stable-id keys),
   // or an order that follows memory (cell order), so that the gathers stay in cache where
   // the ids have lost their relation to the positions (a silo after re-insertion). automatic:
-  // the memory order beyond local_order_from particles.
+  // the memory order from memory_order_from particles.
   enum class PairOrder { automatic, list, memory };
   PairOrder pair_order = PairOrder::automatic;
-  std::size_t local_order_from = 32768;
+  std::size_t memory_order_from = 32768;
 };
+
+// The scene's names of the pair orders: "auto", "list", "memory" (false for any other name).
+inline bool pair_order_named(std::string_view name, WorldConfig::PairOrder& out) {
+  using O = WorldConfig::PairOrder;
+  if (name == "auto") return out = O::automatic, true;
+  if (name == "list") return out = O::list, true;
+  if (name == "memory") return out = O::memory, true;
+  return false;
+}
 
 // What went wrong in a step, if anything. The state is left as it was computed.
 struct StepFailure {

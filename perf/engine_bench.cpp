@@ -118,17 +118,16 @@ int main(int argc, char** argv) {
       max_n = std::stoul(argv[++k]);
     else if (value && !std::strcmp(argv[k], "--steps-budget"))
       budget = std::stod(argv[++k]);
-    else if (value && !std::strcmp(argv[k], "--kernel"))
-      kernel = argv[++k];
     else if (value && !std::strcmp(argv[k], "--rebuild-every"))
       rebuild_every = std::stoull(argv[++k]);
-    else if (value && !std::strcmp(argv[k], "--pair-order")) {
-      const std::string o = argv[++k];
-      order = o == "list"     ? WorldConfig::PairOrder::list
-              : o == "memory" ? WorldConfig::PairOrder::memory
-                              : WorldConfig::PairOrder::automatic;
-    } else {
-      std::fprintf(stderr, "engine_bench: unknown argument %s (see the file's head)\n", argv[k]);
+    else if (value && !std::strcmp(argv[k], "--pair-order") && pair_order_named(argv[k + 1], order))
+      ++k;
+    else if (value && !std::strcmp(argv[k], "--kernel") &&
+             (!std::strcmp(argv[k + 1], "both") || !std::strcmp(argv[k + 1], "simd") ||
+              !std::strcmp(argv[k + 1], "scalar")))
+      kernel = argv[++k];
+    else {
+      std::fprintf(stderr, "engine_bench: bad argument %s (see the file's head)\n", argv[k]);
       return 2;
     }
   }
