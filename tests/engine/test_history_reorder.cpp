@@ -12,19 +12,25 @@
 #include "trajectory.hpp"
 
 #include "run.hpp"
+#include "scratch.hpp"
 
 using namespace silo;
 
 namespace {
 
+// The test's files live in the process's scratch folder, not in the working directory.
+std::string path(const std::string& name) {
+  return (silo::test::scratch() / name).string();
+}
+
 // 64 polydisperse spheres dropped into a box: hundreds of lasting, sliding and rolling
 // contacts with the walls and with each other.
-Scene pile(const std::string& out) {
+Scene pile(const std::string& name) {
   Scene s;
   s.dt = 1e-5;
   s.steps = 4000;
   s.sort_every = 0;
-  s.trajectory = out;
+  s.trajectory = path(name);
   std::mt19937_64 rng(7); // only to place the spheres; the run itself draws nothing
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   for (int row = 0; row < 8; ++row)
@@ -84,7 +90,7 @@ TEST_CASE("history survives rebuilds and reordering", "[history][determinism]") 
   REQUIRE(r.exit_code == exit_ok);
   CHECK(max_contacts > 64); // the pile really has lasting contacts with history
   // The header holds the resolved scene, which says rebuild_every_step: compare the records.
-  CHECK(same_frames("history_plain.bin", "history_shuffled.bin"));
+  CHECK(same_frames(path("history_plain.bin"), path("history_shuffled.bin")));
 
   // And the history matters: forgetting it at every rebuild changes the trajectory.
   Scene forgetful = pile("history_forgetful.bin");
@@ -92,5 +98,5 @@ TEST_CASE("history survives rebuilds and reordering", "[history][determinism]") 
   RunHooks reset;
   reset.before_step = [&](World& w) { w.clear_shear_history(); };
   REQUIRE(run_scene(forgetful, reset).exit_code == exit_ok);
-  CHECK_FALSE(same_frames("history_plain.bin", "history_forgetful.bin"));
+  CHECK_FALSE(same_frames(path("history_plain.bin"), path("history_forgetful.bin")));
 }
