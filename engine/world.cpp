@@ -185,51 +185,54 @@ void World::record(const StateScan& s, Scan& out) {
 }
 
 void World::sort_keys() {
-  // A counting sort on the lower id, in parallel: each thread counts the keys of a run of
-  // bands; the buckets' offsets follow, bucket by bucket and thread by thread; each thread
-  // scatters its keys, then sorts its share of the buckets by the higher id (insertion: a
-  // bucket holds a few keys). The keys are unique, so the sorted list does not depend on the
-  // threads.
+  // Two stable counting sorts, in parallel: by the higher id, then by the lower one (least
+  // significant digit first). In each, every thread counts the keys of its run of the input;
+  // the buckets' offsets follow, bucket by bucket and thread by thread; each thread scatters
+  // its keys in input order. A stable sort of unique keys has one result, whatever the
+  // threads. (An insertion sort of each lower id's bucket after one counting sort, as before,
+  // spent most of a rebuild in mispredicted branches: 150 of 600 us at 5000 particles.)
   const std::size_t ids = index_of_id_.size(), nb = band_keys_.size();
   std::size_t total = 0;
   for (const auto& k : band_keys_) total += k.size();
   keys_.resize(total);
+  sort_tmp_.resize(total);
   const std::size_t threads = total > chunk ? range_count() : 1;
-  sort_count_.assign(threads * (ids + 1), 0);
-  sort_start_.resize(ids + 1);
+  sort_count_.resize(threads * (ids + 1));
 #pragma omp parallel num_threads(threads) if (threads > 1)
   {
     const std::size_t t = std::size_t(omp_get_thread_num()),
                       nt = std::size_t(omp_get_num_threads());
     std::uint32_t* count = sort_count_.data() + t * (ids + 1);
-    const std::size_t b0 = nb * t / nt, b1 = nb * (t + 1) / nt;
-    for (std::size_t b = b0; b < b1; ++b)
-      for (const std::uint64_t k : band_keys_[b]) ++count[k >> 32];
+    // The offsets from the counts: thread u's first slot in each bucket.
+    auto offsets = [&] {
 #pragma omp barrier
 #pragma omp single
-    {
-      std::uint32_t at = 0;
-      for (std::size_t id = 0; id < ids; ++id) {
-        sort_start_[id] = at;
-        for (std::size_t u = 0; u < nt; ++u) {
-          std::uint32_t& c = sort_count_[u * (ids + 1) + id];
-          const std::uint32_t n = c;
-          c = at; // thread u's next slot in bucket id
-          at += n;
-        }
-      }
-      sort_start_[ids] = at;
-    }
+      {
+        std::uint32_t at = 0;
+        for (std::size_t id = 0; id < ids; ++id)
+          for (std::size_t u = 0; u < nt; ++u) {
+            std::uint32_t& c = sort_count_[u * (ids + 1) + id];
+            const std::uint32_t n = c;
+            c = at;
+            at += n;
+          }
+      } // (single's barrier)
+    };
+    // 1. By the higher id, from this thread's run of bands into sort_tmp_.
+    const std::size_t b0 = nb * t / nt, b1 = nb * (t + 1) / nt;
+    std::fill(count, count + ids + 1, 0u);
     for (std::size_t b = b0; b < b1; ++b)
-      for (const std::uint64_t k : band_keys_[b]) keys_[count[k >> 32]++] = k;
+      for (const std::uint64_t k : band_keys_[b]) ++count[k & 0xffffffffu];
+    offsets();
+    for (std::size_t b = b0; b < b1; ++b)
+      for (const std::uint64_t k : band_keys_[b]) sort_tmp_[count[k & 0xffffffffu]++] = k;
 #pragma omp barrier
-    const std::size_t i0 = ids * t / nt, i1 = ids * (t + 1) / nt;
-    for (std::size_t id = i0; id < i1; ++id) {
-      const std::size_t begin = sort_start_[id], end = sort_start_[id + 1];
-      for (std::size_t a = begin + 1; a < end; ++a)
-        for (std::size_t c = a; c > begin && keys_[c - 1] > keys_[c]; --c)
-          std::swap(keys_[c - 1], keys_[c]);
-    }
+    // 2. By the lower id, from this thread's run of sort_tmp_ into keys_.
+    const std::size_t k0 = total * t / nt, k1 = total * (t + 1) / nt;
+    std::fill(count, count + ids + 1, 0u);
+    for (std::size_t k = k0; k < k1; ++k) ++count[sort_tmp_[k] >> 32];
+    offsets();
+    for (std::size_t k = k0; k < k1; ++k) keys_[count[sort_tmp_[k] >> 32]++] = sort_tmp_[k];
   }
 }
 
