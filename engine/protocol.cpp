@@ -481,20 +481,22 @@ void SiloRun::progress(bool force) {
 }
 
 void SiloRun::after_step() {
-  const auto& p = world_.particles();
+  // Ids and heights only: reading them leaves the step's last kick owed (World::settle()).
+  const auto id = world_.ids();
+  const auto z = world_.heights();
   const double t = world_.time();
   ++st_.phase_step;
   ++st_.phase_steps[st_.phase];
-  st_.phase_particle_steps[st_.phase] += double(p.size());
+  st_.phase_particle_steps[st_.phase] += double(id.size());
   const bool open = st_.phase >= warmup;
   if (open) {
     // Exits: a centre crossing z = 0 (only possible through the outlet).
     world_.below(0.0, low_);
     std::vector<std::uint32_t> out;
     for (const std::uint32_t i : low_) {
-      if (!exited_[p.id[i]]) {
-        exited_[p.id[i]] = 1;
-        out.push_back(p.id[i]);
+      if (!exited_[id[i]]) {
+        exited_[id[i]] = 1;
+        out.push_back(id[i]);
       }
     }
     if (!out.empty()) {
@@ -540,9 +542,9 @@ void SiloRun::after_step() {
     std::vector<std::size_t> drop;
     if (moved) world_.below(drop_z, low_); // else low_ (below 0) holds them all
     for (const std::uint32_t i : low_)
-      if (p.z[i] < drop_z) drop.push_back(i);
+      if (z[i] < drop_z) drop.push_back(i);
     if (!drop.empty()) {
-      std::sort(drop.begin(), drop.end(), [&](auto a, auto b) { return p.id[a] < p.id[b]; });
+      std::sort(drop.begin(), drop.end(), [&](auto a, auto b) { return id[a] < id[b]; });
       const double top = packing_top();
       std::vector<std::uint32_t> ids;
       for (auto i : drop) reinsert(i, top, ids);

@@ -47,7 +47,7 @@ void World::index_ids() {
 }
 
 namespace {
-template <bool S> double kinetic_t(const Particles& p, std::size_t i) {
+template <bool S> double kinetic_t(const ParticleState& p, std::size_t i) {
   const double m = p.mass[i], r = p.radius[i];
   if constexpr (S)
     return 0.5 * m * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]) +
@@ -56,13 +56,29 @@ template <bool S> double kinetic_t(const Particles& p, std::size_t i) {
     return 0.5 * m * (p.vx[i] * p.vx[i] + p.vz[i] * p.vz[i]) +
            0.5 * 0.4 * m * r * r * p.w[i] * p.w[i];
 }
+template <bool S> double kinetic_t(const Particles& p, std::size_t i) {
+  return kinetic_t<S>(const_cast<Particles&>(p).state(), i); // read only
+}
 } // namespace
 
 double World::particle_kinetic(std::size_t i) const {
-  return p_.spatial ? kinetic_t<true>(p_, i) : kinetic_t<false>(p_, i);
+  if (!kick_owed_) return p_.spatial ? kinetic_t<true>(p_, i) : kinetic_t<false>(p_, i);
+  // The step's last kick still owed: the energy of the particle as kick() leaves it, from a
+  // kicked copy of its velocities.
+  auto& p = const_cast<Particles&>(p_); // read only
+  const ParticleState at = p.state().sub(i, i + 1);
+  double x = 0.0, z = 0.0, vx = at.vx[0], vz = at.vz[0], w = at.w[0];
+  double y = 0.0, vy = 0.0, wx = 0.0, wz = 0.0;
+  if (p_.spatial) vy = at.vy[0], wx = at.wx[0], wz = at.wz[0];
+  auto one = [](double& v) { return std::span<double>(&v, 1); };
+  ParticleState copy{one(x), one(z), one(vx), one(vz), one(w), at.radius, at.mass};
+  if (p_.spatial) copy.y = one(y), copy.vy = one(vy), copy.wx = one(wx), copy.wz = one(wz);
+  kick(copy, p.forces().sub(i, i + 1), config_.gravity, config_.dt);
+  return p_.spatial ? kinetic_t<true>(copy, 0) : kinetic_t<false>(copy, 0);
 }
 
 double World::kinetic_energy() const {
+  settle();
   // Sums over fixed blocks of particles, added in block order: the same bits whatever the
   // threads (each thread's blocks are about its integration range).
   constexpr std::size_t block = 256;
@@ -125,6 +141,7 @@ double World::elastic_energy(std::size_t only) const {
 }
 
 Energy World::energy() const {
+  settle();
   Energy e;
   e.kinetic = kinetic_energy();
   for (std::size_t i = 0; i < p_.size(); ++i) e.gravitational += particle_gravitational(i);
@@ -475,24 +492,31 @@ void World::range_walls(std::size_t t, std::size_t b, std::size_t e, bool update
   merge(range_stats_[t], s);
 }
 
-void World::range_kick(std::size_t t, std::size_t b, std::size_t e, bool watching) {
-  // The step's last kick, on forces that are complete for this range; and the particles below
-  // the watched height (the kick moves none).
-  advance(p_.state(), p_.forces(), b, e, false);
-  if (watching) {
-    auto& l = range_lists_[t];
-    l.clear();
-    for (std::size_t i = b; i < e; ++i)
-      if (p_.z[i] < watch_z_) l.push_back(std::uint32_t(i));
-  }
+void World::range_watch(std::size_t t, std::size_t b, std::size_t e) {
+  // The particles of this range below the watched height.
+  auto& l = range_lists_[t];
+  l.clear();
+  for (std::size_t i = b; i < e; ++i)
+    if (p_.z[i] < watch_z_) l.push_back(std::uint32_t(i));
 }
 
-void World::owned_forces(bool update_shear, bool kick_after, bool watching) {
+void World::settle() const {
+  if (!kick_owed_) return;
+  auto& self = const_cast<World&>(*this); // the state completed, as a reader expects it
+  for_ranges(p_.size(), [&](std::size_t b, std::size_t e) {
+    self.advance(self.p_.state(), self.p_.forces(), b, e, false);
+  });
+  kick_owed_ = false;
+}
+
+void World::owned_forces(bool update_shear, bool watching) {
   // Called by every thread of a team (orphaned work-sharing; a thread may take several shares).
+  // The team's end waits for every share: nothing follows in the team (the step's last kick is
+  // owed to the next step's first pass, or to a reader: settle()).
   const auto state = p_.state();
   const auto forces = p_.forces();
   const std::size_t threads = shares_.size();
-#pragma omp for schedule(static, 1)
+#pragma omp for schedule(static, 1) nowait
   for (std::size_t t = 0; t < threads; ++t) {
     const double start = omp_get_wtime();
     Share& sh = shares_[t];
@@ -508,11 +532,8 @@ void World::owned_forces(bool update_shear, bool kick_after, bool watching) {
       const double pace = (omp_get_wtime() - start) / double(sh.hi - sh.lo);
       share_pace_[t] = share_pace_[t] > 0.0 ? 0.9 * share_pace_[t] + 0.1 * pace : pace;
     }
+    if (watching) range_watch(t, sh.lo, sh.hi);
   }
-  // (The barrier above: a pair across owners reads the other's velocities.)
-  if (!kick_after) return;
-#pragma omp for schedule(static, 1) nowait // the team's end waits
-  for (std::size_t t = 0; t < threads; ++t) range_kick(t, shares_[t].lo, shares_[t].hi, watching);
 }
 
 StepFailure World::end_pass(bool watching) {
@@ -576,45 +597,50 @@ StepFailure World::compute_forces(bool update_shear, const Scan* scanned, bool k
                                    : pair_forces(config_.pair_law, p_.state(), list, forces,
                                                  config_.dt, update_shear);
     range_walls(0, 0, n, update_shear);
-    if (kick_after) range_kick(0, 0, n, watching);
+    if (watching) range_watch(0, 0, n);
   } else {
     if (!shares_fit(threads)) build_shares(threads);
     shares_ahead_ = true;
 #pragma omp parallel num_threads(threads)
-    owned_forces(update_shear, kick_after, watching);
+    owned_forces(update_shear, watching);
   }
+  kick_owed_ = kick_after;
   return end_pass(watching);
 }
 
 StepFailure World::setup_forces() {
+  settle();
   return compute_forces(false);
 }
 
 void World::advance(const ParticleState& s, const ParticleForces& f, std::size_t b, std::size_t e,
-                    bool drift_too) {
+                    bool drift_too, unsigned kicks) {
   if (config_.simd) {
-    integrate_simd(s.sub(b, e), f.sub(b, e), config_.gravity, config_.dt, drift_too);
+    integrate_simd(s.sub(b, e), f.sub(b, e), config_.gravity, config_.dt, drift_too, {}, kicks);
     return;
   }
-  kick(s.sub(b, e), f.sub(b, e), config_.gravity, config_.dt);
+  for (unsigned k = 0; k < kicks; ++k) kick(s.sub(b, e), f.sub(b, e), config_.gravity, config_.dt);
   if (drift_too) drift(s.sub(b, e), config_.dt);
 }
 
 StepFailure World::step() {
-  // Kick and drift, and the scan of the new positions that the forces begin with, in one
-  // parallel pass.
+  // The last step's final kick where it is still owed (nothing read the state since), this
+  // step's first kick and the drift, and the scan of the new positions that the forces begin
+  // with, in one parallel pass. The two kicks are kick()'s additions one after the other.
   const auto s = p_.state();
   const auto f = p_.forces();
   Scan scanned;
   const Anchors at = anchors();
+  const unsigned kicks = kick_owed_ ? 2 : 1;
+  kick_owed_ = false;
   auto drift_range = [&](std::size_t b, std::size_t e) {
     if (config_.simd) {
-      record(
-          integrate_simd(s.sub(b, e), f.sub(b, e), config_.gravity, config_.dt, true, at.sub(b, e)),
-          scanned);
+      record(integrate_simd(s.sub(b, e), f.sub(b, e), config_.gravity, config_.dt, true,
+                            at.sub(b, e), kicks),
+             scanned);
       return;
     }
-    advance(s, f, b, e, true);
+    advance(s, f, b, e, true, kicks);
     scan(b, e, scanned);
   };
   const std::size_t threads = pass_threads();
@@ -628,23 +654,26 @@ StepFailure World::step() {
 #pragma omp for schedule(static, 1)
       for (std::size_t t = 0; t < threads; ++t) drift_range(shares_[t].lo, shares_[t].hi);
       // After the loop's barrier every thread reads the same scan, and decides alike.
-      if (go()) owned_forces(true, true, watching);
+      if (go()) owned_forces(true, watching);
     }
     ++step_;
     ++version_;
-    if (go()) shares_ahead_ = true;
-    if (go()) return end_pass(watching);
+    if (go()) {
+      shares_ahead_ = true;
+      kick_owed_ = true;
+      return end_pass(watching);
+    }
     return compute_forces(true, &scanned, true);
   }
   for_ranges(p_.size(), drift_range);
   ++step_;
   ++version_;
-  // The last kick goes with the forces' last pass (a failed step is never written, kicked or
-  // not).
+  // The step's last kick is owed from here (a failed step is never written, kicked or not).
   return compute_forces(true, &scanned, true);
 }
 
 void World::permute(std::span<const std::uint32_t> order) {
+  settle();
   ++version_;
   sync_pairs();
   shares_valid_ = false; // memory indices change
@@ -668,6 +697,7 @@ void World::permute(std::span<const std::uint32_t> order) {
 
 std::size_t World::add_particle(std::uint32_t id, Vec3 x, Vec3 v, Vec3 w, double radius,
                                 double mass) {
+  settle();
   ++version_;
   p_.add(id, x, v, w, radius, mass);
   external_work_ += particle_energy(p_.size() - 1); // placed apart from every other
@@ -684,6 +714,7 @@ std::size_t World::add_particle(std::uint32_t id, Vec3 x, Vec3 v, Vec3 w, double
 }
 
 void World::place(std::size_t i, Vec3 x, Vec3 v, Vec3 w) {
+  settle();
   ++version_;
   // The energy it takes along (its contacts' springs included) and brings to a place where
   // it touches nothing.
@@ -771,6 +802,7 @@ void World::track_wall_forces(std::vector<std::size_t> walls) {
 }
 
 void World::save(std::FILE* f) const {
+  settle();
   put_vec(f, p_.id);
   for (const auto* v : const_cast<Particles&>(p_).arrays()) put_vec(f, *v);
   for (const auto* v : {&x_built_, &z_built_, &y_built_}) put_vec(f, *v);
@@ -787,6 +819,7 @@ void World::save(std::FILE* f) const {
 }
 
 void World::load(std::FILE* f) {
+  kick_owed_ = false; // the state saved was complete
   ++version_;
   get_vec(f, p_.id);
   for (auto* v : p_.arrays()) get_vec(f, *v);

@@ -93,7 +93,15 @@ public:
   // Sorts the particles along the cell grid for locality.
   void sort_by_cells();
 
-  const Particles& particles() const { return p_; }
+  // The state after the last step (its last kick made first where it is still owed).
+  const Particles& particles() const {
+    settle();
+    return p_;
+  }
+  // The stable ids and heights (z) by memory index: a step's positions are complete even while
+  // its last kick is owed, so these leave it owed (a reader of the whole state: particles()).
+  std::span<const std::uint32_t> ids() const { return p_.id; }
+  std::span<const double> heights() const { return p_.z; }
   const std::vector<Wall>& walls() const { return walls_; }
   const WorldConfig& config() const { return config_; }
   std::uint64_t step_count() const { return step_; }
@@ -138,9 +146,16 @@ private:
   std::span<double> tracked_force(std::size_t wall);   // wfx_ of a tracked wall, else empty
   // Its particles [b, e) (empty when the wall is not tracked).
   std::span<double> tracked_force(std::size_t wall, std::size_t b, std::size_t e);
-  // Kick (and drift) the particles [b, e) (SIMD or scalar, as config.simd).
+  // Kick (kicks times, with the same forces) and drift the particles [b, e) (SIMD or scalar,
+  // as config.simd).
   void advance(const ParticleState& s, const ParticleForces& f, std::size_t b, std::size_t e,
-               bool drift_too);
+               bool drift_too, unsigned kicks = 1);
+  // The step's last kick, where it is still owed (kick_owed_): a step ends with its forces,
+  // and its last half-kick goes with the next step's first pass (one pass over the particles
+  // fewer, and on several threads one barrier fewer), unless something reads or changes the
+  // state before: every such member calls settle() first, which kicks every particle then.
+  // The same additions in the same order either way, so the same bits.
+  void settle() const;
   // Calls f(begin, end) on an even split of [0, n) over the threads (one range when n is
   // small): for loops whose every iteration is independent, so the split changes no bit.
   template <class F> void for_ranges(std::size_t n, F f) const {
@@ -219,6 +234,7 @@ private:
   std::vector<Share> shares_;
   bool shares_valid_ = false;         // built from pairs_ as it is now
   mutable bool shares_ahead_ = false; // their shear is newer than pairs_'
+  mutable bool kick_owed_ = false;    // the last step's final half-kick not yet made (settle())
   std::vector<double> share_pace_;    // seconds per owned particle, by share (averaged)
   void build_shares(std::size_t threads);
   // Whether the pairs run in memory order (WorldConfig::pair_order), and that order: every
@@ -235,14 +251,14 @@ private:
   }
   // The force evaluation's parts: the threads it runs on; the statistics and watch lists set
   // up (returns whether the particles below the watched height are listed); one range's walls;
-  // one range's last kick; the owners' pairs, walls and kick (by every thread of a team); the
-  // statistics joined and checked.
+  // one range's particles below the watched height; the owners' pairs, walls and watch lists
+  // (by every thread of a team); the statistics joined and checked.
   std::size_t pass_threads() const;
   bool begin_pass(std::size_t threads, bool kick_after);
   void zero_forces(std::size_t b, std::size_t e); // of the particles [b, e)
   void range_walls(std::size_t t, std::size_t b, std::size_t e, bool update_shear);
-  void range_kick(std::size_t t, std::size_t b, std::size_t e, bool watching);
-  void owned_forces(bool update_shear, bool kick_after, bool watching);
+  void range_watch(std::size_t t, std::size_t b, std::size_t e);
+  void owned_forces(bool update_shear, bool watching);
   StepFailure end_pass(bool watching);
   // Particles placed since the list was built (stable ids): their pairs and wall lists are
   // updated before the next force evaluation instead of a full rebuild (update_placed()).

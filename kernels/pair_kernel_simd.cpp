@@ -155,15 +155,16 @@ IntegrateArgs integrate_args(const ParticleState& p, const ParticleForces& f, Ve
 }
 
 StateScan integrate_simd(const ParticleState& p, const ParticleForces& f, Vec2 gravity, double dt,
-                         bool drift_too, const Anchors& anchors) {
+                         bool drift_too, const Anchors& anchors, unsigned kicks) {
   static auto kernel = xsimd::dispatch<Archs>(IntegrateKernel{});
   const std::size_t n = p.x.size(), full = n - n % simd_width();
   IntegrateArgs a = integrate_args(p, f, gravity, dt, drift_too, anchors);
   a.count = full;
+  a.kicks = kicks;
   StateScan out = full ? kernel(a) : StateScan{};
   if (full == n) return out;
   // The last particles by the scalar loops.
-  kick(p.sub(full, n), f.sub(full, n), gravity, dt);
+  for (unsigned k = 0; k < kicks; ++k) kick(p.sub(full, n), f.sub(full, n), gravity, dt);
   if (!drift_too) return out;
   drift(p.sub(full, n), dt);
   merge(out, scan_state(p.sub(full, n), anchors.sub(full, n)));

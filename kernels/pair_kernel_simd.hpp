@@ -94,7 +94,8 @@ struct IntegrateArgs {
   const double *fy = nullptr, *tx = nullptr, *tz = nullptr;
   std::size_t count;
   double gx, gz, dt;
-  bool drift; // after the kick
+  unsigned kicks = 1; // half-step kicks with the same forces, one after the other (1 or 2)
+  bool drift;         // after the kicks
   // With drift: scan_state() of the new state (x_ref null: no anchors).
   const double *x_ref = nullptr, *z_ref = nullptr, *y_ref = nullptr;
   double limit = 0.0;
@@ -165,10 +166,12 @@ ContactStats faces_forces_simd(const ContactLaw& law, const Wall& first, const W
                                const ParticleForces& f, double dt, bool update_shear,
                                std::span<double> out0 = {}, std::span<double> out1 = {});
 
-// kick() then (when drift) drift() and scan_state() on the best instruction set (the last
-// particles that do not fill a batch by the scalar loops). Without drift the scan is empty.
+// kick() (kicks times: 2 is the last step's final half-kick and this one's first, both with
+// the same forces) then (when drift) drift() and scan_state() on the best instruction set (the
+// last particles that do not fill a batch by the scalar loops). Without drift the scan is
+// empty.
 StateScan integrate_simd(const ParticleState& p, const ParticleForces& f, Vec2 gravity, double dt,
-                         bool drift, const Anchors& anchors = {});
+                         bool drift, const Anchors& anchors = {}, unsigned kicks = 1);
 
 // The batch width of each instruction set, in doubles.
 std::size_t simd_width();

@@ -183,17 +183,23 @@ template <class Arch> StateScan IntegrateKernel::operator()(Arch, const Integrat
     const B fx = B::load_unaligned(a.fx + i) + m * bgx;
     const B fz = B::load_unaligned(a.fz + i) + m * bgz;
     const B dtfm = bdtf / m;
-    const B vx = B::load_unaligned(a.vx + i) + dtfm * fx;
-    const B vz = B::load_unaligned(a.vz + i) + dtfm * fz;
-    vx.store_unaligned(a.vx + i), vz.store_unaligned(a.vz + i);
     const B dti_rotate = brot / (r * r * m);
-    const B w = B::load_unaligned(a.w + i) + dti_rotate * B::load_unaligned(a.t + i);
+    const B t = B::load_unaligned(a.t + i);
+    B vx = B::load_unaligned(a.vx + i), vz = B::load_unaligned(a.vz + i);
+    B w = B::load_unaligned(a.w + i);
+    // Each kick as kick() makes it: the same additions, one after the other.
+    for (unsigned k = 0; k < a.kicks; ++k)
+      vx = vx + dtfm * fx, vz = vz + dtfm * fz, w = w + dti_rotate * t;
+    vx.store_unaligned(a.vx + i), vz.store_unaligned(a.vz + i);
     w.store_unaligned(a.w + i);
     B vy, wx, wz;
     if (spatial) {
-      vy = B::load_unaligned(a.vy + i) + dtfm * B::load_unaligned(a.fy + i);
-      wx = B::load_unaligned(a.wx + i) + dti_rotate * B::load_unaligned(a.tx + i);
-      wz = B::load_unaligned(a.wz + i) + dti_rotate * B::load_unaligned(a.tz + i);
+      const B fy = B::load_unaligned(a.fy + i), tx = B::load_unaligned(a.tx + i),
+              tz = B::load_unaligned(a.tz + i);
+      vy = B::load_unaligned(a.vy + i), wx = B::load_unaligned(a.wx + i);
+      wz = B::load_unaligned(a.wz + i);
+      for (unsigned k = 0; k < a.kicks; ++k)
+        vy = vy + dtfm * fy, wx = wx + dti_rotate * tx, wz = wz + dti_rotate * tz;
       vy.store_unaligned(a.vy + i), wx.store_unaligned(a.wx + i), wz.store_unaligned(a.wz + i);
     }
     if (!a.drift) continue;

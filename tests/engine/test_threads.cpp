@@ -88,15 +88,20 @@ void use_threads(int threads) {
 #endif
 }
 
+// read_each_step: the state read after every step (World::particles(), which makes the step's
+// last kick there), instead of that kick going with the next step's first pass.
 std::vector<double> state_after(int threads, bool simd, bool spatial = false,
-                                Order order = Order::automatic) {
+                                Order order = Order::automatic, bool read_each_step = false) {
   use_threads(threads);
   World w = bed(simd, spatial, 20000, order);
   REQUIRE_FALSE(w.setup_forces().failed);
+  double sum = 0.0;
   for (int s = 0; s < 300; ++s) {
     if (s == 150) w.sort_by_cells();
     REQUIRE_FALSE(w.step().failed);
+    if (read_each_step) sum += w.particles().vz[0];
   }
+  CHECK(std::isfinite(sum));
   return bits(w, spatial);
 }
 
@@ -187,6 +192,22 @@ TEST_CASE("quasi-2D: 1, 2 and 3 threads and the scalar kernel give the same bits
     fy = std::max(fy, std::fabs(one[k + 12])), tx = std::max(tx, std::fabs(one[k + 13]));
   CHECK(fy > 0.0);
   CHECK(tx > 0.0);
+#ifdef _OPENMP
+  omp_set_num_threads(omp_get_num_procs());
+#endif
+}
+
+TEST_CASE("a state read after every step gives the bits of one read at the end only",
+          "[engine][threads]") {
+  for (const bool spatial : {false, true})
+    for (const bool simd : {true, false})
+      for (const int threads : {1, 2}) {
+        INFO("spatial " << spatial << ", simd " << simd << ", threads " << threads);
+        const auto read = state_after(threads, simd, spatial, Order::automatic, true);
+        const auto owed = state_after(threads, simd, spatial);
+        REQUIRE(read.size() == owed.size());
+        CHECK(std::memcmp(read.data(), owed.data(), read.size() * sizeof(double)) == 0);
+      }
 #ifdef _OPENMP
   omp_set_num_threads(omp_get_num_procs());
 #endif

@@ -359,16 +359,19 @@ TEST_CASE("SIMD integration equals the scalar kick and drift bit for bit", "[ker
       };
       const Vec2 gravity{0.0, -9.81};
       const double dt = 1e-5;
-      for (const bool drift_too : {false, true}) {
+      for (const auto& mode : {std::pair{false, 1u}, std::pair{true, 1u}, std::pair{true, 2u}}) {
+        const bool drift_too = mode.first;
+        const unsigned kicks = mode.second; // 2: the last step's final kick and this one's first
         auto ref = base;
         auto [rs, rf] = views(ref);
-        kick(rs, rf, gravity, dt);
+        for (unsigned k = 0; k < kicks; ++k) kick(rs, rf, gravity, dt);
         if (drift_too) drift(rs, dt);
         auto check = [&](const char* name, auto run) {
           auto c = base;
           auto [s, f] = views(c);
           run(s, f);
-          INFO(name << ", " << n << " particles, spatial " << spatial << ", drift " << drift_too);
+          INFO(name << ", " << n << " particles, spatial " << spatial << ", drift " << drift_too
+                    << ", kicks " << kicks);
           for (int q = 0; q < 17; ++q)
             CHECK(std::memcmp(c[q].data(), ref[q].data(), n * sizeof(double)) == 0);
           ++checked;
@@ -380,8 +383,10 @@ TEST_CASE("SIMD integration equals the scalar kick and drift bit for bit", "[ker
             const std::size_t full = n - n % width;
             IntegrateArgs args = integrate_args(s, f, gravity, dt, drift_too);
             args.count = full;
+            args.kicks = kicks;
             IntegrateKernel{}(Arch{}, args);
-            kick(s.sub(full, n), f.sub(full, n), gravity, dt); // the tail, as integrate_simd
+            for (unsigned k = 0; k < kicks; ++k) // the tail, as integrate_simd
+              kick(s.sub(full, n), f.sub(full, n), gravity, dt);
             if (drift_too) drift(s.sub(full, n), dt);
           });
         };
@@ -389,11 +394,11 @@ TEST_CASE("SIMD integration equals the scalar kick and drift bit for bit", "[ker
         if (avail.avx2) arch(xsimd::avx2{}, "avx2");
         if (avail.avx512f) arch(xsimd::avx512f{}, "avx512f");
         check("dispatched", [&](const ParticleState& s, const ParticleForces& f) {
-          integrate_simd(s, f, gravity, dt, drift_too);
+          integrate_simd(s, f, gravity, dt, drift_too, {}, kicks);
         });
       }
     }
-  CHECK(checked >= 24);
+  CHECK(checked >= 36);
 }
 
 TEST_CASE("SIMD integration scans the drifted state as scan_state does", "[kernels][simd]") {
