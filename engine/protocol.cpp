@@ -142,14 +142,7 @@ private:
   void reinsert(std::size_t i, double z_top, std::vector<std::uint32_t>& ids);
   // The highest centre among the particles touching another particle or a wall (the
   // packing; particles in free flight touch nothing).
-  double packing_top() const {
-    const auto touching = world_.touching();
-    const auto& p = world_.particles();
-    double z = 0.0;
-    for (std::size_t k = 0; k < p.size(); ++k)
-      if (touching[k]) z = std::max(z, p.z[k]);
-    return z;
-  }
+  double packing_top() const { return world_.highest_touching(); }
   bool in_roi(double x, double z, double r) const;
   void record(std::uint32_t recording);
   void sample_janssen();

@@ -149,34 +149,44 @@ Energy World::energy() const {
   return e;
 }
 
-std::vector<std::uint8_t> World::touching() const {
-  std::vector<std::uint8_t> t(p_.size(), 0);
+double World::highest_touching() const {
+  // Each range's highest so far; a pair or particle no higher than it is passed over without
+  // its contact test (most are: the highest is found early), so the answer is the maximum
+  // over every particle that touches, whatever the ranges.
+  std::vector<double> top(range_count(), 0.0);
   const auto pi = pairs_.first(), pj = pairs_.second();
-  for_ranges(pi.size(), [&](std::size_t b, std::size_t e) {
+  for_ranges_indexed(pi.size(), [&](std::size_t t, std::size_t b, std::size_t e) {
+    double& h = top[t];
     for (std::size_t k = b; k < e; ++k) {
       const auto i = pi[k], j = pj[k];
+      const double z = std::max(p_.z[i], p_.z[j]);
+      if (!(z > h)) continue;
       const double dx = p_.x[i] - p_.x[j], dz = p_.z[i] - p_.z[j];
       const double rs = p_.radius[i] + p_.radius[j];
-      if (p_.spatial ? in_contact(dx, p_.y[i] - p_.y[j], dz, rs) : in_contact(dx, dz, rs)) {
-        // Threads may mark the same particle: each writes 1.
-        std::atomic_ref<std::uint8_t>(t[i]).store(1, std::memory_order_relaxed);
-        std::atomic_ref<std::uint8_t>(t[j]).store(1, std::memory_order_relaxed);
-      }
+      if (p_.spatial ? in_contact(dx, p_.y[i] - p_.y[j], dz, rs) : in_contact(dx, dz, rs)) h = z;
     }
   });
+  double pairs_top = 0.0;
+  for (double h : top) pairs_top = std::max(pairs_top, h);
   // Every particle (not the near lists: a particle placed since the last rebuild is missing
   // from them until the next force evaluation).
-  for_ranges(p_.size(), [&](std::size_t b, std::size_t e) {
-    for (const Wall& w : walls_)
-      for (std::size_t i = b; i < e; ++i) {
-        if (t[i]) continue;
+  std::fill(top.begin(), top.end(), pairs_top);
+  for_ranges_indexed(p_.size(), [&](std::size_t t, std::size_t b, std::size_t e) {
+    double& h = top[t];
+    for (std::size_t i = b; i < e; ++i) {
+      if (!(p_.z[i] > h)) continue;
+      for (const Wall& w : walls_)
         if (p_.spatial
                 ? wall_touches(w, wall_contact(w, Vec3{p_.x[i], p_.y[i], p_.z[i]}), p_.radius[i])
-                : wall_touches(w, wall_contact(w, Vec2{p_.x[i], p_.z[i]}), p_.radius[i]))
-          t[i] = 1;
-      }
+                : wall_touches(w, wall_contact(w, Vec2{p_.x[i], p_.z[i]}), p_.radius[i])) {
+          h = p_.z[i];
+          break;
+        }
+    }
   });
-  return t;
+  double highest = 0.0;
+  for (double h : top) highest = std::max(highest, h);
+  return highest;
 }
 
 bool World::list_stale() const {

@@ -135,8 +135,9 @@ public:
   // Rebuilds the candidate list before the next force evaluation (a saved packing reused
   // with another skin: its list was built for the old one).
   void force_rebuild() { force_rebuild_ = true; }
-  // 1 for the particles (by memory index) that overlap another particle or a wall.
-  std::vector<std::uint8_t> touching() const;
+  // The highest centre (z) among the particles that overlap another particle or a wall; 0 if
+  // none is above 0.
+  double highest_touching() const;
 
 private:
   void rebuild_neighbours();

@@ -260,3 +260,51 @@ TEST_CASE("placed particles: the list's update gives the bits of a full rebuild,
   omp_set_num_threads(omp_get_num_procs());
 #endif
 }
+
+TEST_CASE("the highest touching particle is the brute-force one, on 1 and 2 threads",
+          "[engine][threads]") {
+  // A loaded bed of 3000 (every particle touches), a particle above it touching the left wall
+  // only, and one above that a little apart from it (a candidate pair that does not touch).
+  for (const bool spatial : {false, true})
+    for (const int threads : {1, 2}) {
+      use_threads(threads);
+      World w = bed(true, spatial, 3000);
+      REQUIRE_FALSE(w.setup_forces().failed);
+      for (int s = 0; s < 20; ++s) REQUIRE_FALSE(w.step().failed);
+      const double d = 1e-3;
+      double bed_top = 0.0;
+      for (const double z : w.heights()) bed_top = std::max(bed_top, z);
+      const double rw = w.particles().radius[w.index_of(9)];
+      const double rf = w.particles().radius[w.index_of(7)];
+      const double zw = bed_top + 3 * d, gap = rw + rf + 0.05 * d; // the skin is 0.1 d
+      w.place(w.index_of(9), {0.999 * rw, 0.0, zw}, {}, {});       // on the left wall
+      w.place(w.index_of(7), {0.999 * rw + 0.6 * d, 0.0, zw + std::sqrt(gap * gap - 0.36 * d * d)},
+              {}, {});
+      REQUIRE_FALSE(w.step().failed); // the list updated: the two are a candidate pair
+      // Brute force: every pair and every wall.
+      const auto& p = w.particles();
+      double top = 0.0;
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        bool touches = false;
+        for (std::size_t j = 0; j < p.size() && !touches; ++j) {
+          if (j == i) continue;
+          const double dx = p.x[i] - p.x[j], dz = p.z[i] - p.z[j];
+          const double dy = spatial ? p.y[i] - p.y[j] : 0.0, rs = p.radius[i] + p.radius[j];
+          touches = dx * dx + dy * dy + dz * dz < rs * rs;
+        }
+        for (const Wall& wall : w.walls())
+          touches =
+              touches ||
+              (spatial ? wall_touches(wall, wall_contact(wall, Vec3{p.x[i], p.y[i], p.z[i]}),
+                                      p.radius[i])
+                       : wall_touches(wall, wall_contact(wall, Vec2{p.x[i], p.z[i]}), p.radius[i]));
+        if (touches) top = std::max(top, p.z[i]);
+      }
+      INFO("spatial " << spatial << ", threads " << threads);
+      CHECK(top == w.heights()[w.index_of(9)]); // the wall's particle
+      CHECK(w.highest_touching() == top);
+    }
+#ifdef _OPENMP
+  omp_set_num_threads(omp_get_num_procs());
+#endif
+}
