@@ -406,16 +406,26 @@ void World::build_shares(std::size_t nt) {
   for (std::size_t t = 0; t < nt; ++t) {
     Share& s = shares_[t];
     const Owned own{s.lo, s.hi};
-    for (auto* a : {&s.i, &s.j, &s.at}) a->clear();
-    for (auto* a : {&s.sx, &s.sz, &s.sy}) a->clear();
     const auto oi = by_memory ? std::span<const std::uint32_t>(order_i_) : pi;
     const auto oj = by_memory ? std::span<const std::uint32_t>(order_j_) : pj;
+    // The positions of its pairs first, without a branch (whether a pair has a particle of
+    // this share follows no pattern in the list's order: a test per pair was mostly
+    // mispredicted), then their fields.
+    s.at.resize(np);
+    std::size_t m = 0;
     for (std::size_t u = 0; u < np; ++u) {
-      if (!own.has(oi[u]) && !own.has(oj[u])) continue;
-      const std::size_t k = by_memory ? order_[u] : u;
-      s.i.push_back(oi[u]), s.j.push_back(oj[u]), s.at.push_back(std::uint32_t(k));
-      s.sx.push_back(v.sx[k]), s.sz.push_back(v.sz[k]);
-      if (spatial) s.sy.push_back(v.sy[k]);
+      s.at[m] = std::uint32_t(u);
+      m += own.has(oi[u]) || own.has(oj[u]) ? 1 : 0;
+    }
+    s.at.resize(m);
+    for (auto* a : {&s.i, &s.j}) a->resize(m);
+    for (auto* a : {&s.sx, &s.sz}) a->resize(m);
+    s.sy.resize(spatial ? m : 0);
+    for (std::size_t q = 0; q < m; ++q) {
+      const std::size_t u = s.at[q], k = by_memory ? order_[u] : u;
+      s.i[q] = oi[u], s.j[q] = oj[u], s.at[q] = std::uint32_t(k);
+      s.sx[q] = v.sx[k], s.sz[q] = v.sz[k];
+      if (spatial) s.sy[q] = v.sy[k];
     }
     s.mixed.assign((s.i.size() + width - 1) / width, 0);
     for (std::size_t k = 0; k < s.i.size(); ++k)
