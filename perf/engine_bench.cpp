@@ -6,9 +6,12 @@
 //
 //   engine_bench [--min N] [--max N] [--steps-budget PARTICLE_STEPS]
 //                [--kernel both|simd|scalar] [--mixed-ids] [--pair-order auto|list|memory]
-//                [--rebuild-every K]
+//                [--rebuild-every K] [--rows R]
 // --rebuild-every K: a full rebuild of the neighbour lists every K timed steps, as a flowing
 // silo rebuilds (every 20-40 steps in discharge; a bed at rest hardly ever does).
+// --rows R: every bed R rows high and as wide as its size needs (a wider silo, the same
+// column under gravity at every size), instead of a box of aspect about 2, whose column, and
+// so its compression and the swing that follows, grows with the size.
 //
 // perf/engine_bench.sh runs it with the silo scenes; results in docs/speed.md.
 #include <algorithm>
@@ -34,14 +37,16 @@ double now() {
 
 // A hexagonal lattice compressed to a spacing of 0.9995 d with jitter of 2e-4 d (so every
 // neighbour starts in contact, as in a settled bed: three contacts per particle), filling a box
-// of aspect about 2 that holds n particles, with three plane walls. The stable ids follow the
-// lattice (a fresh packing), or with mixed_ids are shuffled (a silo long after its opening:
-// re-insertion leaves the ids unrelated to the positions, and the pairs' list, in id order,
-// then gathers from anywhere in memory).
+// of aspect about 2 that holds n particles (or rows rows of it), with three plane walls. The stable
+// ids follow the lattice (a fresh packing), or with mixed_ids are shuffled (a silo long after its
+// opening: re-insertion leaves the ids unrelated to the positions, and the pairs' list, in id
+// order, then gathers from anywhere in memory).
 World bed(std::size_t n, bool simd, std::uint64_t seed, bool mixed_ids = false,
-          WorldConfig::PairOrder order = WorldConfig::PairOrder::automatic) {
+          WorldConfig::PairOrder order = WorldConfig::PairOrder::automatic, std::size_t rows = 0) {
   const double d = 1e-3, a = 0.9995 * d, hz = a * std::sqrt(3.0) / 2;
-  const std::size_t per_row = std::max<std::size_t>(4, std::size_t(std::sqrt(double(n) / 2.3)));
+  const std::size_t per_row =
+      rows ? std::max<std::size_t>(4, (n + rows - 1) / rows)
+           : std::max<std::size_t>(4, std::size_t(std::sqrt(double(n) / 2.3)));
   const double width = (double(per_row) + 0.5) * a + 1e-4 * d;
   std::mt19937_64 g(seed);
   std::uniform_real_distribution<double> u(-2e-4 * d, 2e-4 * d);
@@ -107,6 +112,7 @@ int main(int argc, char** argv) {
   std::string kernel = "both";
   bool mixed_ids = false;
   std::uint64_t rebuild_every = 0;
+  std::size_t rows = 0;
   auto order = WorldConfig::PairOrder::automatic;
   for (int k = 1; k < argc; ++k) {
     const bool value = k + 1 < argc;
@@ -120,6 +126,8 @@ int main(int argc, char** argv) {
       budget = std::stod(argv[++k]);
     else if (value && !std::strcmp(argv[k], "--rebuild-every"))
       rebuild_every = std::stoull(argv[++k]);
+    else if (value && !std::strcmp(argv[k], "--rows"))
+      rows = std::stoul(argv[++k]);
     else if (value && !std::strcmp(argv[k], "--pair-order") && pair_order_named(argv[k + 1], order))
       ++k;
     else if (value && !std::strcmp(argv[k], "--kernel") &&
@@ -165,7 +173,7 @@ int main(int argc, char** argv) {
   for (std::size_t n = min_n; n <= max_n; n *= 10) {
     for (bool simd : {false, true}) {
       if (kernel != "both" && (kernel == "simd") != simd) continue;
-      World w = bed(n, simd, 3, mixed_ids, order);
+      World w = bed(n, simd, 3, mixed_ids, order, rows);
       if (w.setup_forces().failed) return 1;
       // Let the lattice take its load first (contacts form under gravity), then time.
       const std::uint64_t warm = 200;
