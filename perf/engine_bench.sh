@@ -5,7 +5,8 @@
 # re-insertion after a settled packing, made once per size), from summary.json; then
 # perf/engine_bench (kernel micro-benchmarks and the bed from 1e3 to 1e6 particles, 1 and 2
 # threads; then the bed's SIMD rows again with its ids shuffled, as a silo's are after
-# re-insertion, and with every bed 20 rows high, so that every size has the same column). About 20 minutes on 2 cores.
+# re-insertion, and with every bed 20 rows high, so that every size has the same column).
+# About 25 minutes on 2 cores.
 #   perf/engine_bench.sh [BUILD_DIR] [OUT_DIR]
 set -euo pipefail
 build=${1:-build}
