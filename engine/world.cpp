@@ -141,8 +141,7 @@ double World::elastic_energy(std::size_t only) const {
 }
 
 Energy World::energy() const {
-  settle();
-  Energy e;
+  Energy e; // (kinetic_energy() makes an owed kick first; the rest reads positions and shear)
   e.kinetic = kinetic_energy();
   for (std::size_t i = 0; i < p_.size(); ++i) e.gravitational += particle_gravitational(i);
   e.elastic = elastic_energy();
@@ -475,9 +474,9 @@ void World::zero_forces(std::size_t b, std::size_t e) {
     if (!v->empty()) std::fill(v->begin() + std::ptrdiff_t(b), v->begin() + std::ptrdiff_t(e), 0.0);
 }
 
-bool World::begin_pass(std::size_t threads, bool kick_after) {
+bool World::begin_pass(std::size_t threads, bool step_end) {
   range_stats_.assign(threads, ContactStats{});
-  const bool watching = kick_after && !std::isnan(watch_z_);
+  const bool watching = step_end && !std::isnan(watch_z_);
   if (watching) range_lists_.resize(threads);
   return watching;
 }
@@ -578,7 +577,7 @@ StepFailure World::end_pass(bool watching) {
   return {};
 }
 
-StepFailure World::compute_forces(bool update_shear, const Scan* scanned, bool kick_after) {
+StepFailure World::compute_forces(bool update_shear, const Scan* scanned, bool step_end) {
   Scan here;
   if (!scanned) {
     for_ranges(p_.size(), [&](std::size_t b, std::size_t e) { scan(b, e, here); });
@@ -602,7 +601,7 @@ StepFailure World::compute_forces(bool update_shear, const Scan* scanned, bool k
   // particles and runs the pairs of its own (shares_), so the sums are the same additions in
   // the same order on any number of threads. The statistics are a count and a maximum.
   const std::size_t threads = pass_threads(), n = p_.size();
-  const bool watching = begin_pass(threads, kick_after);
+  const bool watching = begin_pass(threads, step_end);
   if (threads == 1) {
     // The list itself, or one share of every pair in memory order.
     const bool by_memory = memory_order();
@@ -624,7 +623,7 @@ StepFailure World::compute_forces(bool update_shear, const Scan* scanned, bool k
 #pragma omp parallel num_threads(threads)
     owned_forces(update_shear, watching);
   }
-  kick_owed_ = kick_after;
+  kick_owed_ = step_end;
   return end_pass(watching);
 }
 

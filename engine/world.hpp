@@ -203,9 +203,10 @@ private:
   void scan(std::size_t begin, std::size_t end, Scan& out);
   Anchors anchors() const;
   static void record(const StateScan& s, Scan& out);
-  // kick_after: the step's last kick in the same pass (step() only).
+  // step_end: the step's last evaluation (step() only): the particles below the watched height
+  // are listed in its pass, and the step's last kick is owed from there (settle()).
   StepFailure compute_forces(bool update_shear, const Scan* scanned = nullptr,
-                             bool kick_after = false);
+                             bool step_end = false);
 
   Particles p_;
   std::vector<Wall> walls_;
@@ -255,7 +256,7 @@ private:
   // one range's particles below the watched height; the owners' pairs, walls and watch lists
   // (by every thread of a team); the statistics joined and checked.
   std::size_t pass_threads() const;
-  bool begin_pass(std::size_t threads, bool kick_after);
+  bool begin_pass(std::size_t threads, bool step_end);
   void zero_forces(std::size_t b, std::size_t e); // of the particles [b, e)
   void range_walls(std::size_t t, std::size_t b, std::size_t e, bool update_shear);
   void range_watch(std::size_t t, std::size_t b, std::size_t e);

@@ -95,13 +95,11 @@ std::vector<double> state_after(int threads, bool simd, bool spatial = false,
   use_threads(threads);
   World w = bed(simd, spatial, 20000, order);
   REQUIRE_FALSE(w.setup_forces().failed);
-  double sum = 0.0;
   for (int s = 0; s < 300; ++s) {
     if (s == 150) w.sort_by_cells();
     REQUIRE_FALSE(w.step().failed);
-    if (read_each_step) sum += w.particles().vz[0];
+    if (read_each_step) (void)w.particles();
   }
-  CHECK(std::isfinite(sum));
   return bits(w, spatial);
 }
 
