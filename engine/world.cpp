@@ -400,7 +400,7 @@ void World::build_shares(std::size_t nt) {
   const auto pi = pairs_.first(), pj = pairs_.second();
   const auto v = pairs_.view();
   const bool spatial = p_.spatial;
-  const std::size_t width = simd_width(), np = pi.size();
+  const std::size_t np = pi.size();
 #pragma omp parallel for schedule(static, 1) num_threads(nt) if (nt > 1)
   for (std::size_t t = 0; t < nt; ++t) {
     Share& s = shares_[t];
@@ -426,9 +426,6 @@ void World::build_shares(std::size_t nt) {
       s.sx[q] = v.sx[k], s.sz[q] = v.sz[k];
       if (spatial) s.sy[q] = v.sy[k];
     }
-    s.mixed.assign((s.i.size() + width - 1) / width, 0);
-    for (std::size_t k = 0; k < s.i.size(); ++k)
-      if (!own.has(s.i[k]) || !own.has(s.j[k])) s.mixed[k / width] = 1;
   }
   shares_valid_ = true;
   shares_ahead_ = false;

@@ -229,8 +229,7 @@ private:
     std::uint32_t lo = 0, hi = 0;
     std::vector<std::uint32_t> i, j, at; // at: the pair's index in pairs_
     std::vector<double> sx, sz, sy;      // sy: quasi-2D only
-    std::vector<std::uint8_t> mixed;     // Owned::mixed
-    Owned owned() const { return {lo, hi, mixed.data()}; }
+    Owned owned() const { return {lo, hi}; }
     PairListView view() { return {i, j, sx, sz, sy}; }
   };
   std::vector<Share> shares_;

@@ -47,7 +47,6 @@ ContactStats pair_forces_simd(const ContactLaw& law, const ParticleState& p, Pai
   args.fx = f.fx.data(), args.fz = f.fz.data(), args.t = f.t.data();
   if (p.spatial()) args.fy = f.fy.data(), args.tx = f.tx.data(), args.tz = f.tz.data();
   args.own_begin = own.begin, args.own_span = own.end - own.begin;
-  if (own.mixed && begin % simd_width() == 0) args.mixed = own.mixed + begin / simd_width();
   ContactStats stats = full ? kernel(law, args) : ContactStats{};
   if (begin + full < end)
     merge(stats, pair_forces(law, p, list.subrange(begin + full, end), f, dt, update_shear, own));

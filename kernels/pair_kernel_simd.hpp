@@ -32,10 +32,8 @@ struct PairBatchArgs {
   // adds them.
   double *fx = nullptr, *fz = nullptr, *t = nullptr;
   double *fy = nullptr, *tx = nullptr, *tz = nullptr; // quasi-2D
-  // The owned particles (Owned's begin, and end - begin), as pair_forces()' own; mixed: as
-  // Owned's, from the batch at begin.
+  // The owned particles (Owned's begin, and end - begin), as pair_forces()' own.
   std::uint32_t own_begin = 0, own_span = UINT32_MAX;
-  const std::uint8_t* mixed = nullptr;
 };
 
 // A front or back wall of the quasi-2D model against the particles near it (Wall::Kind::face;

@@ -44,44 +44,164 @@ template <class B> inline void join_deepest(ContactStats& stats, const B& deepes
     if (!(lane[l] <= stats.max_overlap_ratio)) stats.max_overlap_ratio = lane[l];
 }
 
+// For four lanes (AVX2): per mask of lanes, the 32-bit lanes that bring the selected lanes to
+// the front in order, as doubles (two each) and as 32-bit values.
+struct Compress4 {
+  alignas(32) std::int32_t d[16][8];
+  alignas(32) std::int32_t u[16][8];
+};
+constexpr Compress4 make_compress4() {
+  Compress4 c{};
+  for (int bits = 0; bits < 16; ++bits) {
+    int n = 0;
+    for (int l = 0; l < 4; ++l)
+      if (bits >> l & 1)
+        c.d[bits][2 * n] = 2 * l, c.d[bits][2 * n + 1] = 2 * l + 1, c.u[bits][n++] = l;
+  }
+  return c;
+}
+constexpr Compress4 compress4 = make_compress4();
+
+// The lanes of v that bits selects, appended at dst (which has room for a whole batch beyond
+// them): a compress in registers on AVX-512, the lanes one by one elsewhere.
+template <class B> inline void append(double* dst, const B& v, unsigned bits, const bool* in) {
+#if defined(__AVX512F__)
+  if constexpr (B::size == 8) {
+    _mm512_storeu_pd(dst, _mm512_maskz_compress_pd(__mmask8(bits), v));
+    return;
+  }
+#endif
+#if defined(__AVX2__)
+  if constexpr (B::size == 4) {
+    const __m256i perm = _mm256_load_si256((const __m256i*)compress4.d[bits]);
+    _mm256_storeu_pd(dst, _mm256_castsi256_pd(
+                              _mm256_permutevar8x32_epi32(_mm256_castpd_si256(__m256d(v)), perm)));
+    return;
+  }
+#endif
+  (void)bits;
+  alignas(64) double lane[B::size];
+  v.store_aligned(lane);
+  std::size_t n = 0;
+  for (std::size_t l = 0; l < B::size; ++l) dst[n] = lane[l], n += in[l];
+}
+// The lanes' bits of a mask (lane l: bit l).
+template <class M> inline unsigned lane_bits(const M& m, const bool* in) {
+#if defined(__AVX512F__)
+  if constexpr (M::size == 8) return unsigned(m.data);
+#endif
+#if defined(__AVX2__)
+  if constexpr (M::size == 4) return unsigned(_mm256_movemask_pd(__m256d(m)));
+#endif
+  (void)m;
+  unsigned bits = 0;
+  for (std::size_t l = 0; l < M::size; ++l) bits |= unsigned(in[l]) << l;
+  return bits;
+}
+// The indices first .. first + W that bits selects, appended at dst.
+template <std::size_t W>
+inline void append_range(std::uint32_t* dst, std::uint32_t first, unsigned bits, const bool* in) {
+#if defined(__AVX512F__)
+  if constexpr (W == 8) {
+    const __m512i v =
+        _mm512_add_epi32(_mm512_set1_epi32(int(first)),
+                         _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0));
+    _mm256_storeu_si256((__m256i*)dst,
+                        _mm512_castsi512_si256(_mm512_maskz_compress_epi32(__mmask16(bits), v)));
+    return;
+  }
+#endif
+#if defined(__AVX2__)
+  if constexpr (W == 4) {
+    const __m256i v =
+        _mm256_add_epi32(_mm256_set1_epi32(int(first)), _mm256_set_epi32(7, 6, 5, 4, 3, 2, 1, 0));
+    const __m256i perm = _mm256_load_si256((const __m256i*)compress4.u[bits]);
+    _mm_storeu_si128((__m128i*)dst, _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(v, perm)));
+    return;
+  }
+#endif
+  (void)bits;
+  std::size_t n = 0;
+  for (std::size_t l = 0; l < W; ++l) dst[n] = first + std::uint32_t(l), n += in[l];
+}
+template <std::size_t W>
+inline void append(std::uint32_t* dst, const std::uint32_t* src, unsigned bits, const bool* in) {
+#if defined(__AVX512F__)
+  if constexpr (W == 8) {
+    const __m512i v = _mm512_castsi256_si512(_mm256_loadu_si256((const __m256i*)src));
+    _mm256_storeu_si256((__m256i*)dst,
+                        _mm512_castsi512_si256(_mm512_maskz_compress_epi32(__mmask16(bits), v)));
+    return;
+  }
+#endif
+#if defined(__AVX2__)
+  if constexpr (W == 4) {
+    const __m256i v = _mm256_castsi128_si256(_mm_loadu_si128((const __m128i*)src));
+    const __m256i perm = _mm256_load_si256((const __m256i*)compress4.u[bits]);
+    _mm_storeu_si128((__m128i*)dst, _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(v, perm)));
+    return;
+  }
+#endif
+  (void)bits;
+  std::size_t n = 0;
+  for (std::size_t l = 0; l < W; ++l) dst[n] = src[l], n += in[l];
+}
+
+// The candidates in contact, gathered in list order: the pair's index in the list, its
+// particles, the centres' difference, the radii and the shear (the y fields when spatial).
+template <std::size_t N> struct Touching {
+  alignas(64) std::uint32_t k[N], i[N], j[N];
+  alignas(64) double dx[N], dz[N], dy[N], ri[N], rj[N], sx[N], sz[N], sy[N];
+  // Entry at copied to entry to (a batch's padding, or the last entries moved to the front).
+  void copy(std::size_t to, std::size_t at, bool spatial) {
+    k[to] = k[at], i[to] = i[at], j[to] = j[at];
+    dx[to] = dx[at], dz[to] = dz[at], ri[to] = ri[at], rj[to] = rj[at];
+    sx[to] = sx[at], sz[to] = sz[at];
+    if (spatial) dy[to] = dy[at], sy[to] = sy[at];
+  }
+};
+
 // Owners: the forces go to the owned particles only (a separate instance, so that the one
 // thread's pass keeps its plain additions).
+//
+// Two stages over chunks of the list: the contact test on every candidate, which appends the
+// ones in contact to a buffer (and forgets the shear of the others, where the law forgets it);
+// then the law on whole batches of that buffer. A candidate apart adds nothing (its lanes had
+// added zeros, which leave the sums unchanged: contact_kernels.hpp), so the forces are the same
+// additions in the same order, bit for bit; the law runs on the contacts only (in the silo's
+// discharge with a skin of 0.4 d, 58 % of the candidates), not on every lane of a batch that
+// has one.
 template <class Arch, bool S, bool Owners>
 ContactStats pair_batches(const ContactLaw& law, const PairBatchArgs& a) {
   using B = Batch<Arch>;
   using V = std::conditional_t<S, VecB3<Arch>, VecB<Arch>>;
   using Spin = std::conditional_t<S, VecB3<Arch>, B>;
   constexpr std::size_t W = B::size;
-  constexpr std::size_t Y = S ? W : 1; // the y lanes' storage (unused when planar)
+  constexpr std::size_t Y = S ? W : 1;  // the y lanes' storage (unused when planar)
+  constexpr std::size_t chunk = 16 * W; // candidates tested before the law runs
   ContactStats stats;
-  alignas(64) double ofx[W], ofz[W], oti[W], otj[W];
-  alignas(64) double ofy[Y], otxi[Y], otzi[Y], otxj[Y], otzj[Y];
+  alignas(64) double ofx[W], ofz[W], oti[W], otj[W], osx[W], osz[W];
+  alignas(64) double ofy[Y], otxi[Y], otzi[Y], otxj[Y], otzj[Y], osy[Y];
   alignas(64) bool in[W];
+  Touching<chunk + 2 * W> t;
+  std::size_t n = 0; // entries of t waiting for the law
   B deepest(0.0);
   const bool forget = !law.keep_shear_until_rebuild;
-  auto clear = [&](std::size_t k) {
-    a.sx[k] = 0.0, a.sz[k] = 0.0;
-    if constexpr (S) a.sy[k] = 0.0;
-  };
-  for (std::size_t k0 = a.begin; k0 < a.begin + a.pairs; k0 += W) {
-    const std::uint32_t* pi = a.i + k0;
-    const std::uint32_t* pj = a.j + k0;
+
+  // The law on the entries h .. h + W of t, of which the first valid are contacts (the rest
+  // repeat the last one, and are neither added nor written back).
+  auto law_batch = [&](std::size_t h, std::size_t valid) {
+    const std::uint32_t* pi = t.i + h;
+    const std::uint32_t* pj = t.j + h;
     auto gi = [&](const double* f) { return lanes<B>(f, pi, std::make_index_sequence<W>{}); };
     auto gj = [&](const double* f) { return lanes<B>(f, pj, std::make_index_sequence<W>{}); };
-    const B bri = gi(a.radius), brj = gj(a.radius);
+    const B bri = B::load_aligned(t.ri + h), brj = B::load_aligned(t.rj + h);
     V d;
-    d.x = gi(a.x) - gj(a.x);
-    d.z = gi(a.z) - gj(a.z);
-    if constexpr (S) d.y = gi(a.y) - gj(a.y);
+    d.x = B::load_aligned(t.dx + h);
+    d.z = B::load_aligned(t.dz + h);
+    if constexpr (S) d.y = B::load_aligned(t.dy + h);
     const B radsum = bri + brj;
     const B d2 = dot(d, d);
-    const auto touching = d2 < radsum * radsum; // in_contact(), lane by lane
-    touching.store_aligned(in);
-    if (!xsimd::any(touching)) { // the shear forgotten or kept; nothing to add
-      if (forget)
-        for (std::size_t l = 0; l < W; ++l) clear(k0 + l);
-      continue;
-    }
     const B bmi = gi(a.mass), bmj = gj(a.mass);
     const B r = xsimd::sqrt(d2);
     const B rinv = B(1.0) / r;
@@ -92,51 +212,45 @@ ContactStats pair_batches(const ContactLaw& law, const PairBatchArgs& a) {
     V v_rel, shear;
     v_rel.x = gi(a.vx) - gj(a.vx);
     v_rel.z = gi(a.vz) - gj(a.vz);
-    shear.x = B::load_unaligned(a.sx + k0), shear.z = B::load_unaligned(a.sz + k0);
+    shear.x = B::load_aligned(t.sx + h), shear.z = B::load_aligned(t.sz + h);
     Spin w_lever;
     if constexpr (S) {
       v_rel.y = gi(a.vy) - gj(a.vy);
-      shear.y = B::load_unaligned(a.sy + k0);
+      shear.y = B::load_aligned(t.sy + h);
       const VecB3<Arch> wvi{gi(a.wx), gi(a.w), gi(a.wz)};
       const VecB3<Arch> wvj{gj(a.wx), gj(a.w), gj(a.wz)};
       w_lever = ci * wvi + cj * wvj;
     } else {
       w_lever = ci * gi(a.w) + cj * gj(a.w);
     }
-    V shear_old;
-    if (forget) {
-      shear_old.x = shear_old.z = B(0.0);
-      if constexpr (S) shear_old.y = B(0.0);
-    } else {
-      shear_old = shear;
-    }
     const auto c = hertz_mindlin<V, Spin, B>(law, r_star, m_star, d, rinv, delta, v_rel, w_lever,
                                              shear, a.update_shear, a.dt);
-    // Lanes apart: zero results, and their shear forgotten or kept.
-    const B zero(0.0);
-    auto keep = [&](const B& v) { return xsimd::select(touching, v, zero); };
-    const V shear_out = where(touching, shear, shear_old);
-    shear_out.x.store_unaligned(a.sx + k0);
-    shear_out.z.store_unaligned(a.sz + k0);
-    keep(c.force.x).store_aligned(ofx);
-    keep(c.force.z).store_aligned(ofz);
+    shear.x.store_aligned(osx);
+    shear.z.store_aligned(osz);
+    c.force.x.store_aligned(ofx);
+    c.force.z.store_aligned(ofz);
     if constexpr (S) {
-      shear_out.y.store_unaligned(a.sy + k0);
-      keep(c.force.y).store_aligned(ofy);
+      shear.y.store_aligned(osy);
+      c.force.y.store_aligned(ofy);
       const VecB3<Arch> ti = neg(ci) * c.n_cross_ft, tj = neg(cj) * c.n_cross_ft;
-      keep(ti.x).store_aligned(otxi), keep(ti.y).store_aligned(oti), keep(ti.z).store_aligned(otzi);
-      keep(tj.x).store_aligned(otxj), keep(tj.y).store_aligned(otj), keep(tj.z).store_aligned(otzj);
+      ti.x.store_aligned(otxi), ti.y.store_aligned(oti), ti.z.store_aligned(otzi);
+      tj.x.store_aligned(otxj), tj.y.store_aligned(otj), tj.z.store_aligned(otzj);
     } else {
-      keep(neg(ci) * c.n_cross_ft).store_aligned(oti);
-      keep(neg(cj) * c.n_cross_ft).store_aligned(otj);
+      (neg(ci) * c.n_cross_ft).store_aligned(oti);
+      (neg(cj) * c.n_cross_ft).store_aligned(otj);
     }
-    // The statistics without a branch: the count, and the deepest overlap as a maximum over
-    // the lanes (every ratio of a lane in contact is finite and positive, as the positions
-    // are finite, so the maximum is the scalar code's whatever the order).
-    deepest = xsimd::max(deepest, keep(delta / xsimd::min(bri, brj)));
-    for (std::size_t l = 0; l < W; ++l) stats.contacts += in[l];
-    // pair_forces()' additions, lane by lane in list order (a lane apart adds zeros, which
-    // leave a sum that started at +0 unchanged: contact_kernels.hpp).
+    // The deepest overlap as a maximum over the lanes (every ratio is finite and positive, as
+    // the positions are finite, so the maximum is the scalar code's whatever the order; the
+    // repeated lanes repeat a value).
+    deepest = xsimd::max(deepest, delta / xsimd::min(bri, brj));
+    const std::uint32_t* pk = t.k + h;
+    for (std::size_t l = 0; l < valid; ++l) {
+      const std::uint32_t k = pk[l];
+      a.sx[k] = osx[l], a.sz[k] = osz[l];
+      if constexpr (S) a.sy[k] = osy[l];
+    }
+    stats.contacts += valid;
+    // pair_forces()' additions, lane by lane in list order.
     auto add_i = [&](std::size_t l) {
       const std::uint32_t i = pi[l];
       a.fx[i] += ofx[l], a.fz[i] += ofz[l];
@@ -149,16 +263,72 @@ ContactStats pair_batches(const ContactLaw& law, const PairBatchArgs& a) {
       if constexpr (S) a.fy[j] += -ofy[l], a.tx[j] += otxj[l], a.tz[j] += otzj[l];
       a.t[j] += otj[l];
     };
-    if (!Owners || (a.mixed && !a.mixed[(k0 - a.begin) / W])) {
-      for (std::size_t l = 0; l < W; ++l) add_i(l), add_j(l);
+    bool mixed = false;
+    if constexpr (Owners)
+      for (std::size_t l = 0; l < W; ++l)
+        mixed |= (pi[l] - a.own_begin >= a.own_span) | (pj[l] - a.own_begin >= a.own_span);
+    if (!mixed) {
+      for (std::size_t l = 0; l < valid; ++l) add_i(l), add_j(l);
     } else { // owned particles only; a pair whose i another owner has counts there
-      for (std::size_t l = 0; l < W; ++l) {
+      for (std::size_t l = 0; l < valid; ++l) {
         const bool owns_i = pi[l] - a.own_begin < a.own_span;
         if (owns_i) add_i(l);
         if (pj[l] - a.own_begin < a.own_span) add_j(l);
-        stats.contacts -= in[l] && !owns_i;
+        stats.contacts -= !owns_i;
       }
     }
+  };
+
+  const std::size_t end = a.begin + a.pairs;
+  for (std::size_t c0 = a.begin; c0 < end; c0 += chunk) {
+    // The contact test (in_contact(), lane by lane) on a chunk of candidates.
+    for (std::size_t k0 = c0; k0 < std::min(end, c0 + chunk); k0 += W) {
+      const std::uint32_t* pi = a.i + k0;
+      const std::uint32_t* pj = a.j + k0;
+      auto gi = [&](const double* f) { return lanes<B>(f, pi, std::make_index_sequence<W>{}); };
+      auto gj = [&](const double* f) { return lanes<B>(f, pj, std::make_index_sequence<W>{}); };
+      const B bri = gi(a.radius), brj = gj(a.radius);
+      V d;
+      d.x = gi(a.x) - gj(a.x);
+      d.z = gi(a.z) - gj(a.z);
+      if constexpr (S) d.y = gi(a.y) - gj(a.y);
+      const B radsum = bri + brj;
+      const auto touching = dot(d, d) < radsum * radsum;
+      touching.store_aligned(in);
+      const bool all = xsimd::all(touching);
+      if (forget && !all) { // the shear of the candidates apart forgotten
+        const B zero(0.0);
+        xsimd::select(touching, B::load_unaligned(a.sx + k0), zero).store_unaligned(a.sx + k0);
+        xsimd::select(touching, B::load_unaligned(a.sz + k0), zero).store_unaligned(a.sz + k0);
+        if constexpr (S)
+          xsimd::select(touching, B::load_unaligned(a.sy + k0), zero).store_unaligned(a.sy + k0);
+      }
+      if (!all && !xsimd::any(touching)) continue;
+      const unsigned bits = lane_bits(touching, in);
+      append_range<W>(t.k + n, std::uint32_t(k0), bits, in);
+      append<W>(t.i + n, pi, bits, in);
+      append<W>(t.j + n, pj, bits, in);
+      append(t.dx + n, d.x, bits, in);
+      append(t.dz + n, d.z, bits, in);
+      append(t.ri + n, bri, bits, in);
+      append(t.rj + n, brj, bits, in);
+      append(t.sx + n, B::load_unaligned(a.sx + k0), bits, in);
+      append(t.sz + n, B::load_unaligned(a.sz + k0), bits, in);
+      if constexpr (S) {
+        append(t.dy + n, d.y, bits, in);
+        append(t.sy + n, B::load_unaligned(a.sy + k0), bits, in);
+      }
+      n += std::size_t(__builtin_popcount(bits));
+    }
+    // The law on the whole batches of contacts; the rest wait for the next chunk.
+    const std::size_t full = n - n % W;
+    for (std::size_t h = 0; h < full; h += W) law_batch(h, W);
+    for (std::size_t e = full; e < n; ++e) t.copy(e - full, e, S);
+    n -= full;
+  }
+  if (n > 0) { // the last contacts, padded with the last one
+    for (std::size_t e = n; e < W; ++e) t.copy(e, n - 1, S);
+    law_batch(0, n);
   }
   join_deepest(stats, deepest);
   return stats;

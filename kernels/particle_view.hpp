@@ -48,10 +48,6 @@ struct PairListView {
 // pair kernels' one-pass form, when threads share the particles). All of them by default.
 struct Owned {
   std::uint32_t begin = 0, end = UINT32_MAX;
-  // For the SIMD kernel (or null): per batch of the list (simd_width() pairs from its start),
-  // nonzero where a pair has a particle that is not owned; the other batches add to both of
-  // their particles without a test.
-  const std::uint8_t* mixed = nullptr;
   bool has(std::uint32_t q) const { return q - begin < end - begin; }
 };
 

@@ -87,15 +87,14 @@ TEST_CASE("owned ranges: each particle's pair forces bit for bit those of one pa
   for (const std::vector<std::uint32_t>& cuts :
        {std::vector<std::uint32_t>{0, 250, 500}, std::vector<std::uint32_t>{0, 37, 300, 500},
         std::vector<std::uint32_t>{0, 1, 499, 500}})
-    for (const int mode : {0, 1, 2}) { // scalar; SIMD; SIMD told which batches are mixed
-      const bool simd = mode > 0;
+    for (const bool simd : {false, true}) {
       Cluster c = base;
       std::vector<double> gx(n, 0.0), gz(n, 0.0), gt(n, 0.0);
       ContactStats total;
       bool shear_same = true;
       std::size_t copies = 0;
       for (std::size_t o = 0; o + 1 < cuts.size(); ++o) {
-        Owned own{cuts[o], cuts[o + 1]};
+        const Owned own{cuts[o], cuts[o + 1]};
         // This owner's pairs, in list order, with their own copy of the shear.
         std::vector<std::uint32_t> si, sj, at;
         std::vector<double> ssx, ssz;
@@ -103,11 +102,6 @@ TEST_CASE("owned ranges: each particle's pair forces bit for bit those of one pa
           if (own.has(c.i[k]) || own.has(c.j[k]))
             si.push_back(c.i[k]), sj.push_back(c.j[k]), at.push_back(std::uint32_t(k)),
                 ssx.push_back(c.sx[k]), ssz.push_back(c.sz[k]);
-        const std::size_t width = simd_width();
-        std::vector<std::uint8_t> mixed((si.size() + width - 1) / width, 0);
-        for (std::size_t k = 0; k < si.size(); ++k)
-          if (!own.has(si[k]) || !own.has(sj[k])) mixed[k / width] = 1;
-        if (mode == 2) own.mixed = mixed.data();
         copies += si.size();
         const PairListView list{si, sj, ssx, ssz};
         const ParticleForces f{gx, gz, gt};

@@ -4,6 +4,7 @@
 // shear and statistics must agree bit for bit.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -60,6 +61,28 @@ Case make_case(std::size_t pairs, std::uint64_t seed) {
   return c;
 }
 
+// The list of c reordered (each pair with its shear): layout 1 shuffles it, so that pairs apart
+// and in contact alternate at random; layout 2 puts 300 far pairs first, more than the kernel
+// tests in one chunk, none of them in contact.
+void relayout(Case& c, int layout, std::uint64_t seed) {
+  if (layout == 0) return;
+  std::mt19937_64 g(seed);
+  std::vector<std::size_t> order(c.i.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+  if (layout == 1) std::shuffle(order.begin(), order.end(), g);
+  Case o = c;
+  o.i.clear(), o.j.clear(), o.sx.clear(), o.sz.clear();
+  if (layout == 2)
+    for (int p = 0; p < 300; ++p) {
+      const std::uint32_t a = std::uint32_t(g() % c.x.size());
+      o.i.push_back(a), o.j.push_back((a ^ 2u) < c.x.size() ? (a ^ 2u) : 0u);
+      o.sx.push_back(1e-6), o.sz.push_back(-1e-6);
+    }
+  for (const std::size_t k : order)
+    o.i.push_back(c.i[k]), o.j.push_back(c.j[k]), o.sx.push_back(c.sx[k]), o.sz.push_back(c.sz[k]);
+  c = o;
+}
+
 bool same(const std::vector<double>& a, const std::vector<double>& b) {
   return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
 }
@@ -101,8 +124,10 @@ TEST_CASE("SIMD pair kernel equals the scalar kernel bit for bit", "[kernels][si
   const auto avail = xsimd::available_architectures();
   INFO("dispatched: " << simd_arch());
   int checked = 0;
-  for (std::size_t pairs : {203u, 64u}) // a tail of 3 (and 1) pairs after the batches, and none
-    for (int variant = 0; variant < 32; ++variant) {
+  // A tail of 3 (and 1) pairs after the batches, and none; the list in three layouts.
+  for (std::size_t pairs : {203u, 64u})
+    for (int variant = 0; variant < 96; ++variant) {
+      const int layout = variant / 32;
       Material mat;
       if (variant & 16) mat.restitution = 1.0; // beta = 0: zero damping coefficients
       ContactLaw law = mix(mat, mat);
@@ -111,7 +136,8 @@ TEST_CASE("SIMD pair kernel equals the scalar kernel bit for bit", "[kernels][si
       law.keep_shear_until_rebuild = variant & 4;
       const bool update = !(variant & 8);
       const double dt = 1e-5;
-      const Case base = make_case(pairs, 100 + std::uint64_t(variant));
+      Case base = make_case(pairs, 100 + std::uint64_t(variant % 32));
+      relayout(base, layout, 7 + std::uint64_t(variant));
       Case ref = base;
       const ContactStats rs =
           pair_forces(law, ParticleState{ref.x, ref.z, ref.vx, ref.vz, ref.w, ref.r, ref.m},
@@ -121,7 +147,8 @@ TEST_CASE("SIMD pair kernel equals the scalar kernel bit for bit", "[kernels][si
       auto check = [&](const char* name, auto run) {
         Case c = base;
         const ContactStats st = run(c);
-        INFO(name << ", variant " << variant << ", " << pairs << " pairs");
+        INFO(name << ", variant " << variant % 32 << ", layout " << layout << ", " << pairs
+                  << " pairs");
         CHECK(same(c.fx, ref.fx));
         CHECK(same(c.fz, ref.fz));
         CHECK(same(c.t, ref.t));
@@ -150,7 +177,7 @@ TEST_CASE("SIMD pair kernel equals the scalar kernel bit for bit", "[kernels][si
         return st;
       });
     }
-  CHECK(checked >= 128);
+  CHECK(checked >= 384);
 }
 
 TEST_CASE("the random contacts both stick and slide", "[kernels][simd]") {
@@ -187,8 +214,9 @@ struct Case3 {
   ParticleForces forces() { return {fx, fz, t, fy, tx, tz}; }
 };
 
-// gaps: some particles left out of the face's near list (batches that are not runs).
-Case3 make_case3(std::size_t pairs, std::uint64_t seed, bool gaps = false) {
+// gaps: some particles left out of the face's near list (batches that are not runs); mixed:
+// far pairs among the pairs around touching, in a shuffled list.
+Case3 make_case3(std::size_t pairs, std::uint64_t seed, bool gaps = false, bool mixed = false) {
   std::mt19937_64 g(seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   Case3 c;
@@ -220,6 +248,21 @@ Case3 make_case3(std::size_t pairs, std::uint64_t seed, bool gaps = false) {
     c.sx.push_back(s * (u(g) - 0.5)), c.sy.push_back(s * (u(g) - 0.5)),
         c.sz.push_back(s * (u(g) - 0.5));
   }
+  if (mixed) { // far pairs, never in contact, then the list shuffled (each pair with its shear)
+    for (std::size_t p = 0; p < pairs / 2; ++p) {
+      const std::uint32_t a = std::uint32_t(g() % n);
+      c.i.push_back(a), c.j.push_back((a ^ 2u) < n ? (a ^ 2u) : 0u);
+      c.sx.push_back(1e-6), c.sy.push_back(2e-6), c.sz.push_back(-1e-6);
+    }
+    std::vector<std::size_t> order(c.i.size());
+    for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+    std::shuffle(order.begin(), order.end(), g);
+    const Case3 o = c;
+    for (std::size_t k = 0; k < order.size(); ++k) {
+      const std::size_t q = order[k];
+      c.i[k] = o.i[q], c.j[k] = o.j[q], c.sx[k] = o.sx[q], c.sy[k] = o.sy[q], c.sz[k] = o.sz[q];
+    }
+  }
   return c;
 }
 
@@ -239,18 +282,21 @@ TEST_CASE("quasi-2D: SIMD pair and face-wall kernels equal the scalar ones bit f
   const auto avail = xsimd::available_architectures();
   int checked = 0;
   for (std::size_t pairs : {203u, 64u})
-    for (int variant = 0; variant < 64; ++variant) {
+    for (int variant = 0; variant < 128; ++variant) {
       // Bits: 1 limit_force, 2 no tangential damping, 4 no shear update, 8 e = 1, 16 gaps in
-      // the face's near list, 32 the face's force per particle asked for.
+      // the face's near list, 32 the face's force per particle asked for, 64 far pairs in a
+      // shuffled list, with the shear of pairs apart kept.
       Material mat;
       if (variant & 8) mat.restitution = 1.0;
       ContactLaw law = mix(mat, mat);
       law.limit_force = variant & 1;
       law.tangential_damping = !(variant & 2);
+      law.keep_shear_until_rebuild = variant & 64;
       const bool update = !(variant & 4);
       const double dt = 1e-5;
       const Wall face = front_wall(1.1e-3);
-      const Case3 base = make_case3(pairs, 300 + std::uint64_t(variant), variant & 16);
+      const Case3 base =
+          make_case3(pairs, 300 + std::uint64_t(variant), variant & 16, variant & 64);
       const bool outs = variant & 32;
       auto out_x = [&](Case3& c) { return outs ? std::span<double>(c.ofx) : std::span<double>{}; };
       auto out_z = [&](Case3& c) { return outs ? std::span<double>(c.ofz) : std::span<double>{}; };
