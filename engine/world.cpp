@@ -538,11 +538,13 @@ void World::owned_forces(bool update_shear, bool watching) {
     Share& sh = shares_[t];
     zero_forces(sh.lo, sh.hi);
     const Owned own = sh.owned();
-    merge(range_stats_[t], config_.simd
-                               ? pair_forces_simd(config_.pair_law, state, sh.view(), forces, 0,
-                                                  sh.i.size(), config_.dt, update_shear, own)
-                               : pair_forces(config_.pair_law, state, sh.view(), forces, config_.dt,
-                                             update_shear, own));
+    const ContactStats ps =
+        config_.simd ? pair_forces_simd(config_.pair_law, state, sh.view(), forces, 0, sh.i.size(),
+                                        config_.dt, update_shear, own, sh.dense)
+                     : pair_forces(config_.pair_law, state, sh.view(), forces, config_.dt,
+                                   update_shear, own);
+    sh.dense = dense_pairs(ps.contacts, sh.i.size());
+    merge(range_stats_[t], ps);
     range_walls(t, sh.lo, sh.hi, update_shear);
     if (sh.hi > sh.lo) {
       const double pace = (omp_get_wtime() - start) / double(sh.hi - sh.lo);
@@ -608,10 +610,12 @@ StepFailure World::compute_forces(bool update_shear, const Scan* scanned, bool s
     if (by_memory) shares_ahead_ = true;
     zero_forces(0, n);
     const auto forces = p_.forces();
-    range_stats_[0] = config_.simd ? pair_forces_simd(config_.pair_law, p_.state(), list, forces, 0,
-                                                      list.i.size(), config_.dt, update_shear)
-                                   : pair_forces(config_.pair_law, p_.state(), list, forces,
-                                                 config_.dt, update_shear);
+    range_stats_[0] =
+        config_.simd
+            ? pair_forces_simd(config_.pair_law, p_.state(), list, forces, 0, list.i.size(),
+                               config_.dt, update_shear, {}, dense_)
+            : pair_forces(config_.pair_law, p_.state(), list, forces, config_.dt, update_shear);
+    dense_ = dense_pairs(range_stats_[0].contacts, list.i.size());
     range_walls(0, 0, n, update_shear);
     if (watching) range_watch(0, 0, n);
   } else {

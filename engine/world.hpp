@@ -229,10 +229,12 @@ private:
     std::uint32_t lo = 0, hi = 0;
     std::vector<std::uint32_t> i, j, at; // at: the pair's index in pairs_
     std::vector<double> sx, sz, sy;      // sy: quasi-2D only
+    bool dense = false;                  // the SIMD law in place (dense_pairs() of the last pass)
     Owned owned() const { return {lo, hi}; }
     PairListView view() { return {i, j, sx, sz, sy}; }
   };
   std::vector<Share> shares_;
+  bool dense_ = false;                // the one-thread pass's Share::dense
   bool shares_valid_ = false;         // built from pairs_ as it is now
   mutable bool shares_ahead_ = false; // their shear is newer than pairs_'
   mutable bool kick_owed_ = false;    // the last step's final half-kick not yet made (settle())

@@ -40,13 +40,14 @@ PairBatchArgs pair_args(const ParticleState& p, PairListView list, std::size_t b
 
 ContactStats pair_forces_simd(const ContactLaw& law, const ParticleState& p, PairListView list,
                               const ParticleForces& f, std::size_t begin, std::size_t end,
-                              double dt, bool update_shear, Owned own) {
+                              double dt, bool update_shear, Owned own, bool dense) {
   static auto kernel = xsimd::dispatch<Archs>(PairKernel{});
   const std::size_t full = (end - begin) - (end - begin) % simd_width();
   PairBatchArgs args = pair_args(p, list, begin, full, dt, update_shear);
   args.fx = f.fx.data(), args.fz = f.fz.data(), args.t = f.t.data();
   if (p.spatial()) args.fy = f.fy.data(), args.tx = f.tx.data(), args.tz = f.tz.data();
   args.own_begin = own.begin, args.own_span = own.end - own.begin;
+  args.dense = dense;
   ContactStats stats = full ? kernel(law, args) : ContactStats{};
   if (begin + full < end)
     merge(stats, pair_forces(law, p, list.subrange(begin + full, end), f, dt, update_shear, own));

@@ -34,6 +34,10 @@ struct PairBatchArgs {
   double *fy = nullptr, *tx = nullptr, *tz = nullptr; // quasi-2D
   // The owned particles (Owned's begin, and end - begin), as pair_forces()' own.
   std::uint32_t own_begin = 0, own_span = UINT32_MAX;
+  // How the law runs (the same bits either way): on every lane of each batch that has a
+  // contact, in place (dense: best when nearly every candidate is a contact, as in a bed at
+  // rest), or on the contacts only, gathered first (best when many candidates are apart).
+  bool dense = false;
 };
 
 // A front or back wall of the quasi-2D model against the particles near it (Wall::Kind::face;
@@ -175,10 +179,20 @@ StateScan integrate_simd(const ParticleState& p, const ParticleForces& f, Vec2 g
 std::size_t simd_width();
 
 // pair_forces() on the pairs [begin, end) on the best instruction set: the forces added to f
-// in list order (to the owned particles only), bit for bit.
+// in list order (to the owned particles only), bit for bit. dense: PairBatchArgs::dense (the
+// same bits, at another speed; dense_pairs() says which is faster).
 ContactStats pair_forces_simd(const ContactLaw& law, const ParticleState& p, PairListView list,
                               const ParticleForces& f, std::size_t begin, std::size_t end,
-                              double dt, bool update_shear, Owned own = {});
+                              double dt, bool update_shear, Owned own = {}, bool dense = false);
+
+// Whether the law is faster in place on every lane (PairBatchArgs::dense) for a list with that
+// many contacts among its candidates (from the last pass): from 80 % of them in contact. (On
+// this project's AVX-512 machine, docs/speed.md: in place 12-14 % faster on a lattice bed,
+// every candidate a contact; the same speed on the settled bed of the LIGGGHTS comparison, 79 %;
+// the contacts only 10-20 % faster in the silo's discharge, 58 %.)
+inline bool dense_pairs(std::size_t contacts, std::size_t candidates) {
+  return 5 * contacts >= 4 * candidates;
+}
 
 // The instruction set pair_forces_simd() uses on this machine: "avx512f", "avx2" or "sse2".
 std::string simd_arch();

@@ -161,6 +161,129 @@ template <std::size_t N> struct Touching {
   }
 };
 
+// The law on every lane of each batch with a contact, in place (PairBatchArgs::dense): the
+// lanes apart add zeros. Owners: as compacted_batches().
+template <class Arch, bool S, bool Owners>
+ContactStats in_place_batches(const ContactLaw& law, const PairBatchArgs& a) {
+  using B = Batch<Arch>;
+  using V = std::conditional_t<S, VecB3<Arch>, VecB<Arch>>;
+  using Spin = std::conditional_t<S, VecB3<Arch>, B>;
+  constexpr std::size_t W = B::size;
+  constexpr std::size_t Y = S ? W : 1; // the y lanes' storage (unused when planar)
+  ContactStats stats;
+  alignas(64) double ofx[W], ofz[W], oti[W], otj[W];
+  alignas(64) double ofy[Y], otxi[Y], otzi[Y], otxj[Y], otzj[Y];
+  alignas(64) bool in[W];
+  B deepest(0.0);
+  const bool forget = !law.keep_shear_until_rebuild;
+  auto clear = [&](std::size_t k) {
+    a.sx[k] = 0.0, a.sz[k] = 0.0;
+    if constexpr (S) a.sy[k] = 0.0;
+  };
+  for (std::size_t k0 = a.begin; k0 < a.begin + a.pairs; k0 += W) {
+    const std::uint32_t* pi = a.i + k0;
+    const std::uint32_t* pj = a.j + k0;
+    auto gi = [&](const double* f) { return lanes<B>(f, pi, std::make_index_sequence<W>{}); };
+    auto gj = [&](const double* f) { return lanes<B>(f, pj, std::make_index_sequence<W>{}); };
+    const B bri = gi(a.radius), brj = gj(a.radius);
+    V d;
+    d.x = gi(a.x) - gj(a.x);
+    d.z = gi(a.z) - gj(a.z);
+    if constexpr (S) d.y = gi(a.y) - gj(a.y);
+    const B radsum = bri + brj;
+    const B d2 = dot(d, d);
+    const auto touching = d2 < radsum * radsum; // in_contact(), lane by lane
+    touching.store_aligned(in);
+    if (!xsimd::any(touching)) { // the shear forgotten or kept; nothing to add
+      if (forget)
+        for (std::size_t l = 0; l < W; ++l) clear(k0 + l);
+      continue;
+    }
+    const B bmi = gi(a.mass), bmj = gj(a.mass);
+    const B r = xsimd::sqrt(d2);
+    const B rinv = B(1.0) / r;
+    const B delta = radsum - r;
+    const B r_star = bri * brj / (bri + brj);
+    const B m_star = bmi * bmj / (bmi + bmj);
+    const B ci = bri - 0.5 * delta, cj = brj - 0.5 * delta;
+    V v_rel, shear;
+    v_rel.x = gi(a.vx) - gj(a.vx);
+    v_rel.z = gi(a.vz) - gj(a.vz);
+    shear.x = B::load_unaligned(a.sx + k0), shear.z = B::load_unaligned(a.sz + k0);
+    Spin w_lever;
+    if constexpr (S) {
+      v_rel.y = gi(a.vy) - gj(a.vy);
+      shear.y = B::load_unaligned(a.sy + k0);
+      const VecB3<Arch> wvi{gi(a.wx), gi(a.w), gi(a.wz)};
+      const VecB3<Arch> wvj{gj(a.wx), gj(a.w), gj(a.wz)};
+      w_lever = ci * wvi + cj * wvj;
+    } else {
+      w_lever = ci * gi(a.w) + cj * gj(a.w);
+    }
+    V shear_old;
+    if (forget) {
+      shear_old.x = shear_old.z = B(0.0);
+      if constexpr (S) shear_old.y = B(0.0);
+    } else {
+      shear_old = shear;
+    }
+    const auto c = hertz_mindlin<V, Spin, B>(law, r_star, m_star, d, rinv, delta, v_rel, w_lever,
+                                             shear, a.update_shear, a.dt);
+    // Lanes apart: zero results, and their shear forgotten or kept.
+    const B zero(0.0);
+    auto keep = [&](const B& v) { return xsimd::select(touching, v, zero); };
+    const V shear_out = where(touching, shear, shear_old);
+    shear_out.x.store_unaligned(a.sx + k0);
+    shear_out.z.store_unaligned(a.sz + k0);
+    keep(c.force.x).store_aligned(ofx);
+    keep(c.force.z).store_aligned(ofz);
+    if constexpr (S) {
+      shear_out.y.store_unaligned(a.sy + k0);
+      keep(c.force.y).store_aligned(ofy);
+      const VecB3<Arch> ti = neg(ci) * c.n_cross_ft, tj = neg(cj) * c.n_cross_ft;
+      keep(ti.x).store_aligned(otxi), keep(ti.y).store_aligned(oti), keep(ti.z).store_aligned(otzi);
+      keep(tj.x).store_aligned(otxj), keep(tj.y).store_aligned(otj), keep(tj.z).store_aligned(otzj);
+    } else {
+      keep(neg(ci) * c.n_cross_ft).store_aligned(oti);
+      keep(neg(cj) * c.n_cross_ft).store_aligned(otj);
+    }
+    // The statistics without a branch: the count, and the deepest overlap as a maximum over
+    // the lanes (every ratio of a lane in contact is finite and positive, as the positions
+    // are finite, so the maximum is the scalar code's whatever the order).
+    deepest = xsimd::max(deepest, keep(delta / xsimd::min(bri, brj)));
+    for (std::size_t l = 0; l < W; ++l) stats.contacts += in[l];
+    // pair_forces()' additions, lane by lane in list order (a lane apart adds zeros, which
+    // leave a sum that started at +0 unchanged: contact_kernels.hpp).
+    auto add_i = [&](std::size_t l) {
+      const std::uint32_t i = pi[l];
+      a.fx[i] += ofx[l], a.fz[i] += ofz[l];
+      if constexpr (S) a.fy[i] += ofy[l], a.tx[i] += otxi[l], a.tz[i] += otzi[l];
+      a.t[i] += oti[l];
+    };
+    auto add_j = [&](std::size_t l) {
+      const std::uint32_t j = pj[l];
+      a.fx[j] += -ofx[l], a.fz[j] += -ofz[l];
+      if constexpr (S) a.fy[j] += -ofy[l], a.tx[j] += otxj[l], a.tz[j] += otzj[l];
+      a.t[j] += otj[l];
+    };
+    bool mixed = false;
+    if constexpr (Owners)
+      for (std::size_t l = 0; l < W; ++l)
+        mixed |= (pi[l] - a.own_begin >= a.own_span) | (pj[l] - a.own_begin >= a.own_span);
+    if (!mixed) {
+      for (std::size_t l = 0; l < W; ++l) add_i(l), add_j(l);
+    } else { // owned particles only; a pair whose i another owner has counts there
+      for (std::size_t l = 0; l < W; ++l) {
+        const bool owns_i = pi[l] - a.own_begin < a.own_span;
+        if (owns_i) add_i(l);
+        if (pj[l] - a.own_begin < a.own_span) add_j(l);
+        stats.contacts -= in[l] && !owns_i;
+      }
+    }
+  }
+  join_deepest(stats, deepest);
+  return stats;
+}
 // Owners: the forces go to the owned particles only (a separate instance, so that the one
 // thread's pass keeps its plain additions).
 //
@@ -168,11 +291,12 @@ template <std::size_t N> struct Touching {
 // ones in contact to a buffer (and forgets the shear of the others, where the law forgets it);
 // then the law on whole batches of that buffer. A candidate apart adds nothing (its lanes had
 // added zeros, which leave the sums unchanged: contact_kernels.hpp), so the forces are the same
-// additions in the same order, bit for bit; the law runs on the contacts only (in the silo's
-// discharge with a skin of 0.4 d, 58 % of the candidates), not on every lane of a batch that
-// has one.
+// additions in the same order, bit for bit, as in_place_batches() gives. The law runs on the
+// contacts only (in the silo's discharge with a skin of 0.4 d, 58 % of the candidates), not on
+// every lane of a batch that has one; the buffer's stores and loads cost more than that saves
+// where nearly every candidate is a contact (dense_pairs()).
 template <class Arch, bool S, bool Owners>
-ContactStats pair_batches(const ContactLaw& law, const PairBatchArgs& a) {
+ContactStats compacted_batches(const ContactLaw& law, const PairBatchArgs& a) {
   using B = Batch<Arch>;
   using V = std::conditional_t<S, VecB3<Arch>, VecB<Arch>>;
   using Spin = std::conditional_t<S, VecB3<Arch>, B>;
@@ -244,10 +368,15 @@ ContactStats pair_batches(const ContactLaw& law, const PairBatchArgs& a) {
     // repeated lanes repeat a value).
     deepest = xsimd::max(deepest, delta / xsimd::min(bri, brj));
     const std::uint32_t* pk = t.k + h;
-    for (std::size_t l = 0; l < valid; ++l) {
-      const std::uint32_t k = pk[l];
-      a.sx[k] = osx[l], a.sz[k] = osz[l];
-      if constexpr (S) a.sy[k] = osy[l];
+    if (valid == W && pk[W - 1] - pk[0] == W - 1) { // consecutive pairs (a run in contact)
+      shear.x.store_unaligned(a.sx + pk[0]), shear.z.store_unaligned(a.sz + pk[0]);
+      if constexpr (S) shear.y.store_unaligned(a.sy + pk[0]);
+    } else {
+      for (std::size_t l = 0; l < valid; ++l) {
+        const std::uint32_t k = pk[l];
+        a.sx[k] = osx[l], a.sz[k] = osz[l];
+        if constexpr (S) a.sy[k] = osy[l];
+      }
     }
     stats.contacts += valid;
     // pair_forces()' additions, lane by lane in list order.
@@ -332,6 +461,12 @@ ContactStats pair_batches(const ContactLaw& law, const PairBatchArgs& a) {
   }
   join_deepest(stats, deepest);
   return stats;
+}
+
+template <class Arch, bool S, bool Owners>
+ContactStats pair_batches(const ContactLaw& law, const PairBatchArgs& a) {
+  return a.dense ? in_place_batches<Arch, S, Owners>(law, a)
+                 : compacted_batches<Arch, S, Owners>(law, a);
 }
 } // namespace
 

@@ -87,7 +87,8 @@ TEST_CASE("owned ranges: each particle's pair forces bit for bit those of one pa
   for (const std::vector<std::uint32_t>& cuts :
        {std::vector<std::uint32_t>{0, 250, 500}, std::vector<std::uint32_t>{0, 37, 300, 500},
         std::vector<std::uint32_t>{0, 1, 499, 500}})
-    for (const bool simd : {false, true}) {
+    for (const int mode : {0, 1, 2}) { // scalar; SIMD, the contacts gathered first; in place
+      const bool simd = mode > 0;
       Cluster c = base;
       std::vector<double> gx(n, 0.0), gz(n, 0.0), gt(n, 0.0);
       ContactStats total;
@@ -105,13 +106,14 @@ TEST_CASE("owned ranges: each particle's pair forces bit for bit those of one pa
         copies += si.size();
         const PairListView list{si, sj, ssx, ssz};
         const ParticleForces f{gx, gz, gt};
-        merge(total, simd ? pair_forces_simd(law, c.state(), list, f, 0, si.size(), dt, true, own)
+        merge(total, simd ? pair_forces_simd(law, c.state(), list, f, 0, si.size(), dt, true, own,
+                                             mode == 2)
                           : pair_forces(law, c.state(), list, f, dt, true, own));
         for (std::size_t k = 0; k < si.size(); ++k)
           shear_same = shear_same && std::memcmp(&ssx[k], &ref.sx[at[k]], 8) == 0 &&
                        std::memcmp(&ssz[k], &ref.sz[at[k]], 8) == 0;
       }
-      INFO((simd ? "SIMD" : "scalar")
+      INFO((simd ? (mode == 2 ? "SIMD in place" : "SIMD") : "scalar")
            << ", " << cuts.size() - 1 << " owners, first cut " << cuts[1]);
       CHECK(copies > c.i.size()); // pairs across owners ran in both
       CHECK(std::memcmp(gx.data(), fx.data(), n * 8) == 0);

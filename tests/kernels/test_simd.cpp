@@ -87,7 +87,8 @@ bool same(const std::vector<double>& a, const std::vector<double>& b) {
   return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
 }
 
-template <class Arch> ContactStats run_arch(const ContactLaw& law, Case& c, double dt, bool upd) {
+template <class Arch>
+ContactStats run_arch(const ContactLaw& law, Case& c, double dt, bool upd, bool dense) {
   // The batches, then the last pairs (fewer than a batch) by the scalar code, in list order.
   const std::size_t n = c.i.size();
   const std::size_t width = Arch::alignment() / sizeof(double);
@@ -98,6 +99,7 @@ template <class Arch> ContactStats run_arch(const ContactLaw& law, Case& c, doub
   args.i = c.i.data(), args.j = c.j.data(), args.sx = c.sx.data(), args.sz = c.sz.data();
   args.fx = c.fx.data(), args.fz = c.fz.data(), args.t = c.t.data();
   args.begin = 0, args.pairs = full, args.dt = dt, args.update_shear = upd;
+  args.dense = dense; // the law in place on every lane, or on the contacts gathered first
   ContactStats st = PairKernel{}(Arch{}, law, args);
   const PairListView list{c.i, c.j, c.sx, c.sz};
   merge(st, pair_forces(law, ParticleState{c.x, c.z, c.vx, c.vz, c.w, c.r, c.m},
@@ -162,22 +164,26 @@ TEST_CASE("SIMD pair kernel equals the scalar kernel bit for bit", "[kernels][si
         CHECK(std::memcmp(&st.max_overlap_ratio, &rs.max_overlap_ratio, sizeof(double)) == 0);
         ++checked;
       };
-      check("sse2", [&](Case& c) { return run_arch<xsimd::sse2>(law, c, dt, update); });
-      if (avail.avx2)
-        check("avx2", [&](Case& c) { return run_arch<xsimd::avx2>(law, c, dt, update); });
-      if (avail.avx512f)
-        check("avx512f", [&](Case& c) { return run_arch<xsimd::avx512f>(law, c, dt, update); });
-      check("dispatched", [&](Case& c) {
-        // In two calls, the first ending inside a batch: the sums do not depend on it.
-        const ParticleState s{c.x, c.z, c.vx, c.vz, c.w, c.r, c.m};
-        const ParticleForces f{c.fx, c.fz, c.t};
-        const PairListView l{c.i, c.j, c.sx, c.sz};
-        ContactStats st = pair_forces_simd(law, s, l, f, 0, 37, dt, update);
-        merge(st, pair_forces_simd(law, s, l, f, 37, l.i.size(), dt, update));
-        return st;
-      });
+      for (const bool dense : {false, true}) {
+        INFO((dense ? "in place" : "contacts gathered"));
+        check("sse2", [&](Case& c) { return run_arch<xsimd::sse2>(law, c, dt, update, dense); });
+        if (avail.avx2)
+          check("avx2", [&](Case& c) { return run_arch<xsimd::avx2>(law, c, dt, update, dense); });
+        if (avail.avx512f)
+          check("avx512f",
+                [&](Case& c) { return run_arch<xsimd::avx512f>(law, c, dt, update, dense); });
+        check("dispatched", [&](Case& c) {
+          // In two calls, the first ending inside a batch: the sums do not depend on it.
+          const ParticleState s{c.x, c.z, c.vx, c.vz, c.w, c.r, c.m};
+          const ParticleForces f{c.fx, c.fz, c.t};
+          const PairListView l{c.i, c.j, c.sx, c.sz};
+          ContactStats st = pair_forces_simd(law, s, l, f, 0, 37, dt, update, {}, dense);
+          merge(st, pair_forces_simd(law, s, l, f, 37, l.i.size(), dt, update, {}, dense));
+          return st;
+        });
+      }
     }
-  CHECK(checked >= 384);
+  CHECK(checked >= 768);
 }
 
 TEST_CASE("the random contacts both stick and slide", "[kernels][simd]") {
@@ -321,6 +327,7 @@ TEST_CASE("quasi-2D: SIMD pair and face-wall kernels equal the scalar ones bit f
         CHECK(std::memcmp(&sw.max_overlap_ratio, &rw.max_overlap_ratio, 8) == 0);
         ++checked;
       };
+      bool dense = false; // the law in place on every lane, or on the contacts gathered first
       auto arch = [&](auto a) {
         using Arch = decltype(a);
         const std::size_t width = Arch::alignment() / sizeof(double);
@@ -339,6 +346,7 @@ TEST_CASE("quasi-2D: SIMD pair and face-wall kernels equal the scalar ones bit f
                 args.wz = c.wz.data(), args.sy = c.sy.data();
                 args.fx = c.fx.data(), args.fz = c.fz.data(), args.t = c.t.data();
                 args.fy = c.fy.data(), args.tx = c.tx.data(), args.tz = c.tz.data();
+                args.dense = dense;
                 ContactStats st = PairKernel{}(Arch{}, law, args);
                 const PairListView list{c.i, c.j, c.sx, c.sz, c.sy};
                 merge(st,
@@ -364,9 +372,13 @@ TEST_CASE("quasi-2D: SIMD pair and face-wall kernels equal the scalar ones bit f
               });
         };
       };
-      arch(xsimd::sse2{})("sse2");
-      if (avail.avx2) arch(xsimd::avx2{})("avx2");
-      if (avail.avx512f) arch(xsimd::avx512f{})("avx512f");
+      for (const bool in_place : {false, true}) {
+        dense = in_place;
+        INFO((dense ? "in place" : "contacts gathered"));
+        arch(xsimd::sse2{})("sse2");
+        if (avail.avx2) arch(xsimd::avx2{})("avx2");
+        if (avail.avx512f) arch(xsimd::avx512f{})("avx512f");
+      }
       check(
           "dispatched",
           [&](Case3& c) {
