@@ -98,53 +98,57 @@ template <class M> inline unsigned lane_bits(const M& m, const bool* in) {
   for (std::size_t l = 0; l < M::size; ++l) bits |= unsigned(in[l]) << l;
   return bits;
 }
-// The indices first .. first + W that bits selects, appended at dst.
-template <std::size_t W>
-inline void append_range(std::uint32_t* dst, std::uint32_t first, unsigned bits, const bool* in) {
+// 32-bit lanes (the low W of v) that bits selects, stored at dst: a compress on AVX-512, a
+// permutation table on AVX2.
 #if defined(__AVX512F__)
-  if constexpr (W == 8) {
-    const __m512i v =
-        _mm512_add_epi32(_mm512_set1_epi32(int(first)),
-                         _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0));
-    _mm256_storeu_si256((__m256i*)dst,
-                        _mm512_castsi512_si256(_mm512_maskz_compress_epi32(__mmask16(bits), v)));
-    return;
-  }
+inline void store_selected(std::uint32_t* dst, __m512i v, unsigned bits) {
+  _mm256_storeu_si256((__m256i*)dst,
+                      _mm512_castsi512_si256(_mm512_maskz_compress_epi32(__mmask16(bits), v)));
+}
 #endif
 #if defined(__AVX2__)
-  if constexpr (W == 4) {
-    const __m256i v =
-        _mm256_add_epi32(_mm256_set1_epi32(int(first)), _mm256_set_epi32(7, 6, 5, 4, 3, 2, 1, 0));
-    const __m256i perm = _mm256_load_si256((const __m256i*)compress4.u[bits]);
-    _mm_storeu_si128((__m128i*)dst, _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(v, perm)));
-    return;
-  }
-#endif
-  (void)bits;
-  std::size_t n = 0;
-  for (std::size_t l = 0; l < W; ++l) dst[n] = first + std::uint32_t(l), n += in[l];
+inline void store_selected(std::uint32_t* dst, __m256i v, unsigned bits) {
+  const __m256i perm = _mm256_load_si256((const __m256i*)compress4.u[bits]);
+  _mm_storeu_si128((__m128i*)dst, _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(v, perm)));
 }
+#endif
+// The indices src[0 .. W] that bits selects, appended at dst (lane by lane without AVX2).
 template <std::size_t W>
 inline void append(std::uint32_t* dst, const std::uint32_t* src, unsigned bits, const bool* in) {
 #if defined(__AVX512F__)
-  if constexpr (W == 8) {
-    const __m512i v = _mm512_castsi256_si512(_mm256_loadu_si256((const __m256i*)src));
-    _mm256_storeu_si256((__m256i*)dst,
-                        _mm512_castsi512_si256(_mm512_maskz_compress_epi32(__mmask16(bits), v)));
-    return;
-  }
+  if constexpr (W == 8)
+    return store_selected(dst, _mm512_castsi256_si512(_mm256_loadu_si256((const __m256i*)src)),
+                          bits);
 #endif
 #if defined(__AVX2__)
-  if constexpr (W == 4) {
-    const __m256i v = _mm256_castsi128_si256(_mm_loadu_si128((const __m128i*)src));
-    const __m256i perm = _mm256_load_si256((const __m256i*)compress4.u[bits]);
-    _mm_storeu_si128((__m128i*)dst, _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(v, perm)));
-    return;
-  }
+  if constexpr (W == 4)
+    return store_selected(dst, _mm256_castsi128_si256(_mm_loadu_si128((const __m128i*)src)), bits);
 #endif
   (void)bits;
   std::size_t n = 0;
   for (std::size_t l = 0; l < W; ++l) dst[n] = src[l], n += in[l];
+}
+// The indices first .. first + W that bits selects, appended at dst.
+template <std::size_t W>
+inline void append_range(std::uint32_t* dst, std::uint32_t first, unsigned bits, const bool* in) {
+#if defined(__AVX512F__)
+  if constexpr (W == 8)
+    return store_selected(
+        dst,
+        _mm512_add_epi32(_mm512_set1_epi32(int(first)),
+                         _mm512_set_epi32(0, 0, 0, 0, 0, 0, 0, 0, 7, 6, 5, 4, 3, 2, 1, 0)),
+        bits);
+#endif
+#if defined(__AVX2__)
+  if constexpr (W == 4)
+    return store_selected(
+        dst,
+        _mm256_add_epi32(_mm256_set1_epi32(int(first)), _mm256_set_epi32(0, 0, 0, 0, 3, 2, 1, 0)),
+        bits);
+#endif
+  alignas(32) std::uint32_t index[W];
+  for (std::size_t l = 0; l < W; ++l) index[l] = first + std::uint32_t(l);
+  append<W>(dst, index, bits, in);
 }
 
 // The candidates in contact, gathered in list order: the pair's index in the list, its
@@ -161,129 +165,193 @@ template <std::size_t N> struct Touching {
   }
 };
 
+// in_contact() on a batch of candidate pairs pi, pj, lane by lane: their radii, the centres'
+// difference and the lanes in contact.
+template <class Arch, bool S> struct LaneTest {
+  Batch<Arch> bri, brj;
+  std::conditional_t<S, VecB3<Arch>, VecB<Arch>> d;
+  Mask<Arch> touching;
+};
+template <class Arch, bool S>
+[[gnu::always_inline]] inline LaneTest<Arch, S>
+lane_test(const PairBatchArgs& a, const std::uint32_t* pi, const std::uint32_t* pj) {
+  using B = Batch<Arch>;
+  constexpr std::size_t W = B::size;
+  auto gi = [&](const double* f) { return lanes<B>(f, pi, std::make_index_sequence<W>{}); };
+  auto gj = [&](const double* f) { return lanes<B>(f, pj, std::make_index_sequence<W>{}); };
+  LaneTest<Arch, S> t{gi(a.radius), gj(a.radius), {}, {}};
+  t.d.x = gi(a.x) - gj(a.x);
+  t.d.z = gi(a.z) - gj(a.z);
+  if constexpr (S) t.d.y = gi(a.y) - gj(a.y);
+  const B radsum = t.bri + t.brj;
+  t.touching = dot(t.d, t.d) < radsum * radsum;
+  return t;
+}
+
+// The contact law on a batch of candidate pairs pi, pj (their radii, centres' difference d and
+// shear given; the shear updated), with the contact radii and the overlap.
+template <class Arch, bool S> struct LaneLaw {
+  using B = Batch<Arch>;
+  using V = std::conditional_t<S, VecB3<Arch>, VecB<Arch>>;
+  using Spin = std::conditional_t<S, VecB3<Arch>, B>;
+  ContactResult<V, Spin, B> c;
+  B ci, cj, delta;
+};
+template <class Arch, bool S>
+[[gnu::always_inline]] inline LaneLaw<Arch, S>
+lane_law(const ContactLaw& law, const PairBatchArgs& a, const std::uint32_t* pi,
+         const std::uint32_t* pj, const Batch<Arch>& bri, const Batch<Arch>& brj,
+         const typename LaneLaw<Arch, S>::V& d, typename LaneLaw<Arch, S>::V& shear) {
+  using B = Batch<Arch>;
+  using V = typename LaneLaw<Arch, S>::V;
+  using Spin = typename LaneLaw<Arch, S>::Spin;
+  constexpr std::size_t W = B::size;
+  auto gi = [&](const double* f) { return lanes<B>(f, pi, std::make_index_sequence<W>{}); };
+  auto gj = [&](const double* f) { return lanes<B>(f, pj, std::make_index_sequence<W>{}); };
+  const B radsum = bri + brj;
+  const B bmi = gi(a.mass), bmj = gj(a.mass);
+  const B r = xsimd::sqrt(dot(d, d));
+  const B rinv = B(1.0) / r;
+  const B delta = radsum - r;
+  const B r_star = bri * brj / (bri + brj);
+  const B m_star = bmi * bmj / (bmi + bmj);
+  const B ci = bri - 0.5 * delta, cj = brj - 0.5 * delta;
+  V v_rel;
+  v_rel.x = gi(a.vx) - gj(a.vx);
+  v_rel.z = gi(a.vz) - gj(a.vz);
+  Spin w_lever;
+  if constexpr (S) {
+    v_rel.y = gi(a.vy) - gj(a.vy);
+    const VecB3<Arch> wvi{gi(a.wx), gi(a.w), gi(a.wz)};
+    const VecB3<Arch> wvj{gj(a.wx), gj(a.w), gj(a.wz)};
+    w_lever = ci * wvi + cj * wvj;
+  } else {
+    w_lever = ci * gi(a.w) + cj * gj(a.w);
+  }
+  return {hertz_mindlin<V, Spin, B>(law, r_star, m_star, d, rinv, delta, v_rel, w_lever, shear,
+                                    a.update_shear, a.dt),
+          ci, cj, delta};
+}
+
+// A batch's results added to its particles, pair_forces()' additions lane by lane in list
+// order, for the lanes 0 .. valid: with Masked all of them, of which those that touching (in)
+// leaves out add zeros (which leave a sum that started at +0 unchanged: contact_kernels.hpp),
+// else contacts only; the contacts and the deepest overlap counted. Owners: to the owned particles
+// only, and a pair whose i another owner has counts there.
+template <class Arch, bool S, bool Owners, bool Masked>
+[[gnu::always_inline]] inline void
+add_lanes(const PairBatchArgs& a, const std::uint32_t* pi, const std::uint32_t* pj,
+          const LaneLaw<Arch, S>& r, const Batch<Arch>& bri, const Batch<Arch>& brj,
+          const Mask<Arch>& touching, const bool* in, std::size_t valid, ContactStats& stats,
+          Batch<Arch>& deepest) {
+  using B = Batch<Arch>;
+  constexpr std::size_t W = B::size;
+  constexpr std::size_t Y = S ? W : 1; // the y lanes' storage (unused when planar)
+  alignas(64) double ofx[W], ofz[W], oti[W], otj[W];
+  alignas(64) double ofy[Y], otxi[Y], otzi[Y], otxj[Y], otzj[Y];
+  const B zero(0.0);
+  auto keep = [&](const B& v) {
+    if constexpr (Masked)
+      return xsimd::select(touching, v, zero);
+    else
+      return v;
+  };
+  const auto& c = r.c;
+  keep(c.force.x).store_aligned(ofx);
+  keep(c.force.z).store_aligned(ofz);
+  if constexpr (S) {
+    keep(c.force.y).store_aligned(ofy);
+    const VecB3<Arch> ti = neg(r.ci) * c.n_cross_ft, tj = neg(r.cj) * c.n_cross_ft;
+    keep(ti.x).store_aligned(otxi), keep(ti.y).store_aligned(oti), keep(ti.z).store_aligned(otzi);
+    keep(tj.x).store_aligned(otxj), keep(tj.y).store_aligned(otj), keep(tj.z).store_aligned(otzj);
+  } else {
+    keep(neg(r.ci) * c.n_cross_ft).store_aligned(oti);
+    keep(neg(r.cj) * c.n_cross_ft).store_aligned(otj);
+  }
+  // The statistics without a branch: the count, and the deepest overlap as a maximum over the
+  // lanes (every ratio of a contact is finite and positive, as the positions are finite, so the
+  // maximum is the scalar code's whatever the order; lanes past valid repeat a contact's).
+  deepest = xsimd::max(deepest, keep(r.delta / xsimd::min(bri, brj)));
+  if constexpr (Masked)
+    for (std::size_t l = 0; l < W; ++l) stats.contacts += in[l];
+  else
+    stats.contacts += valid;
+  auto add_i = [&](std::size_t l) {
+    const std::uint32_t i = pi[l];
+    a.fx[i] += ofx[l], a.fz[i] += ofz[l];
+    if constexpr (S) a.fy[i] += ofy[l], a.tx[i] += otxi[l], a.tz[i] += otzi[l];
+    a.t[i] += oti[l];
+  };
+  auto add_j = [&](std::size_t l) {
+    const std::uint32_t j = pj[l];
+    a.fx[j] += -ofx[l], a.fz[j] += -ofz[l];
+    if constexpr (S) a.fy[j] += -ofy[l], a.tx[j] += otxj[l], a.tz[j] += otzj[l];
+    a.t[j] += otj[l];
+  };
+  bool mixed = false; // a particle of another owner in the batch
+  if constexpr (Owners)
+    for (std::size_t l = 0; l < W; ++l)
+      mixed |= (pi[l] - a.own_begin >= a.own_span) | (pj[l] - a.own_begin >= a.own_span);
+  if (!mixed) {
+    for (std::size_t l = 0; l < valid; ++l) add_i(l), add_j(l);
+  } else {
+    for (std::size_t l = 0; l < valid; ++l) {
+      const bool owns_i = pi[l] - a.own_begin < a.own_span;
+      if (owns_i) add_i(l);
+      if (pj[l] - a.own_begin < a.own_span) add_j(l);
+      if constexpr (Masked)
+        stats.contacts -= in[l] && !owns_i;
+      else
+        stats.contacts -= !owns_i;
+    }
+  }
+}
+
 // The law on every lane of each batch with a contact, in place (PairBatchArgs::dense): the
 // lanes apart add zeros. Owners: as compacted_batches().
 template <class Arch, bool S, bool Owners>
 ContactStats in_place_batches(const ContactLaw& law, const PairBatchArgs& a) {
   using B = Batch<Arch>;
-  using V = std::conditional_t<S, VecB3<Arch>, VecB<Arch>>;
-  using Spin = std::conditional_t<S, VecB3<Arch>, B>;
+  using V = typename LaneLaw<Arch, S>::V;
   constexpr std::size_t W = B::size;
-  constexpr std::size_t Y = S ? W : 1; // the y lanes' storage (unused when planar)
   ContactStats stats;
-  alignas(64) double ofx[W], ofz[W], oti[W], otj[W];
-  alignas(64) double ofy[Y], otxi[Y], otzi[Y], otxj[Y], otzj[Y];
   alignas(64) bool in[W];
   B deepest(0.0);
   const bool forget = !law.keep_shear_until_rebuild;
-  auto clear = [&](std::size_t k) {
-    a.sx[k] = 0.0, a.sz[k] = 0.0;
-    if constexpr (S) a.sy[k] = 0.0;
-  };
   for (std::size_t k0 = a.begin; k0 < a.begin + a.pairs; k0 += W) {
     const std::uint32_t* pi = a.i + k0;
     const std::uint32_t* pj = a.j + k0;
-    auto gi = [&](const double* f) { return lanes<B>(f, pi, std::make_index_sequence<W>{}); };
-    auto gj = [&](const double* f) { return lanes<B>(f, pj, std::make_index_sequence<W>{}); };
-    const B bri = gi(a.radius), brj = gj(a.radius);
-    V d;
-    d.x = gi(a.x) - gj(a.x);
-    d.z = gi(a.z) - gj(a.z);
-    if constexpr (S) d.y = gi(a.y) - gj(a.y);
-    const B radsum = bri + brj;
-    const B d2 = dot(d, d);
-    const auto touching = d2 < radsum * radsum; // in_contact(), lane by lane
+    const auto [bri, brj, d, touching] = lane_test<Arch, S>(a, pi, pj);
     touching.store_aligned(in);
     if (!xsimd::any(touching)) { // the shear forgotten or kept; nothing to add
       if (forget)
-        for (std::size_t l = 0; l < W; ++l) clear(k0 + l);
+        for (std::size_t l = 0; l < W; ++l) {
+          a.sx[k0 + l] = 0.0, a.sz[k0 + l] = 0.0;
+          if constexpr (S) a.sy[k0 + l] = 0.0;
+        }
       continue;
     }
-    const B bmi = gi(a.mass), bmj = gj(a.mass);
-    const B r = xsimd::sqrt(d2);
-    const B rinv = B(1.0) / r;
-    const B delta = radsum - r;
-    const B r_star = bri * brj / (bri + brj);
-    const B m_star = bmi * bmj / (bmi + bmj);
-    const B ci = bri - 0.5 * delta, cj = brj - 0.5 * delta;
-    V v_rel, shear;
-    v_rel.x = gi(a.vx) - gj(a.vx);
-    v_rel.z = gi(a.vz) - gj(a.vz);
+    V shear, shear_old;
     shear.x = B::load_unaligned(a.sx + k0), shear.z = B::load_unaligned(a.sz + k0);
-    Spin w_lever;
-    if constexpr (S) {
-      v_rel.y = gi(a.vy) - gj(a.vy);
-      shear.y = B::load_unaligned(a.sy + k0);
-      const VecB3<Arch> wvi{gi(a.wx), gi(a.w), gi(a.wz)};
-      const VecB3<Arch> wvj{gj(a.wx), gj(a.w), gj(a.wz)};
-      w_lever = ci * wvi + cj * wvj;
-    } else {
-      w_lever = ci * gi(a.w) + cj * gj(a.w);
-    }
-    V shear_old;
+    if constexpr (S) shear.y = B::load_unaligned(a.sy + k0);
     if (forget) {
       shear_old.x = shear_old.z = B(0.0);
       if constexpr (S) shear_old.y = B(0.0);
     } else {
       shear_old = shear;
     }
-    const auto c = hertz_mindlin<V, Spin, B>(law, r_star, m_star, d, rinv, delta, v_rel, w_lever,
-                                             shear, a.update_shear, a.dt);
+    const auto r = lane_law<Arch, S>(law, a, pi, pj, bri, brj, d, shear);
     // Lanes apart: zero results, and their shear forgotten or kept.
-    const B zero(0.0);
-    auto keep = [&](const B& v) { return xsimd::select(touching, v, zero); };
     const V shear_out = where(touching, shear, shear_old);
     shear_out.x.store_unaligned(a.sx + k0);
     shear_out.z.store_unaligned(a.sz + k0);
-    keep(c.force.x).store_aligned(ofx);
-    keep(c.force.z).store_aligned(ofz);
-    if constexpr (S) {
-      shear_out.y.store_unaligned(a.sy + k0);
-      keep(c.force.y).store_aligned(ofy);
-      const VecB3<Arch> ti = neg(ci) * c.n_cross_ft, tj = neg(cj) * c.n_cross_ft;
-      keep(ti.x).store_aligned(otxi), keep(ti.y).store_aligned(oti), keep(ti.z).store_aligned(otzi);
-      keep(tj.x).store_aligned(otxj), keep(tj.y).store_aligned(otj), keep(tj.z).store_aligned(otzj);
-    } else {
-      keep(neg(ci) * c.n_cross_ft).store_aligned(oti);
-      keep(neg(cj) * c.n_cross_ft).store_aligned(otj);
-    }
-    // The statistics without a branch: the count, and the deepest overlap as a maximum over
-    // the lanes (every ratio of a lane in contact is finite and positive, as the positions
-    // are finite, so the maximum is the scalar code's whatever the order).
-    deepest = xsimd::max(deepest, keep(delta / xsimd::min(bri, brj)));
-    for (std::size_t l = 0; l < W; ++l) stats.contacts += in[l];
-    // pair_forces()' additions, lane by lane in list order (a lane apart adds zeros, which
-    // leave a sum that started at +0 unchanged: contact_kernels.hpp).
-    auto add_i = [&](std::size_t l) {
-      const std::uint32_t i = pi[l];
-      a.fx[i] += ofx[l], a.fz[i] += ofz[l];
-      if constexpr (S) a.fy[i] += ofy[l], a.tx[i] += otxi[l], a.tz[i] += otzi[l];
-      a.t[i] += oti[l];
-    };
-    auto add_j = [&](std::size_t l) {
-      const std::uint32_t j = pj[l];
-      a.fx[j] += -ofx[l], a.fz[j] += -ofz[l];
-      if constexpr (S) a.fy[j] += -ofy[l], a.tx[j] += otxj[l], a.tz[j] += otzj[l];
-      a.t[j] += otj[l];
-    };
-    bool mixed = false;
-    if constexpr (Owners)
-      for (std::size_t l = 0; l < W; ++l)
-        mixed |= (pi[l] - a.own_begin >= a.own_span) | (pj[l] - a.own_begin >= a.own_span);
-    if (!mixed) {
-      for (std::size_t l = 0; l < W; ++l) add_i(l), add_j(l);
-    } else { // owned particles only; a pair whose i another owner has counts there
-      for (std::size_t l = 0; l < W; ++l) {
-        const bool owns_i = pi[l] - a.own_begin < a.own_span;
-        if (owns_i) add_i(l);
-        if (pj[l] - a.own_begin < a.own_span) add_j(l);
-        stats.contacts -= in[l] && !owns_i;
-      }
-    }
+    if constexpr (S) shear_out.y.store_unaligned(a.sy + k0);
+    add_lanes<Arch, S, Owners, true>(a, pi, pj, r, bri, brj, touching, in, W, stats, deepest);
   }
   join_deepest(stats, deepest);
   return stats;
 }
+
 // Owners: the forces go to the owned particles only (a separate instance, so that the one
 // thread's pass keeps its plain additions).
 //
@@ -298,14 +366,12 @@ ContactStats in_place_batches(const ContactLaw& law, const PairBatchArgs& a) {
 template <class Arch, bool S, bool Owners>
 ContactStats compacted_batches(const ContactLaw& law, const PairBatchArgs& a) {
   using B = Batch<Arch>;
-  using V = std::conditional_t<S, VecB3<Arch>, VecB<Arch>>;
-  using Spin = std::conditional_t<S, VecB3<Arch>, B>;
+  using V = typename LaneLaw<Arch, S>::V;
   constexpr std::size_t W = B::size;
   constexpr std::size_t Y = S ? W : 1;  // the y lanes' storage (unused when planar)
   constexpr std::size_t chunk = 16 * W; // candidates tested before the law runs
   ContactStats stats;
-  alignas(64) double ofx[W], ofz[W], oti[W], otj[W], osx[W], osz[W];
-  alignas(64) double ofy[Y], otxi[Y], otzi[Y], otxj[Y], otzj[Y], osy[Y];
+  alignas(64) double osx[W], osz[W], osy[Y];
   alignas(64) bool in[W];
   Touching<chunk + 2 * W> t;
   std::size_t n = 0; // entries of t waiting for the law
@@ -315,97 +381,27 @@ ContactStats compacted_batches(const ContactLaw& law, const PairBatchArgs& a) {
   // The law on the entries h .. h + W of t, of which the first valid are contacts (the rest
   // repeat the last one, and are neither added nor written back).
   auto law_batch = [&](std::size_t h, std::size_t valid) {
-    const std::uint32_t* pi = t.i + h;
-    const std::uint32_t* pj = t.j + h;
-    auto gi = [&](const double* f) { return lanes<B>(f, pi, std::make_index_sequence<W>{}); };
-    auto gj = [&](const double* f) { return lanes<B>(f, pj, std::make_index_sequence<W>{}); };
-    const B bri = B::load_aligned(t.ri + h), brj = B::load_aligned(t.rj + h);
-    V d;
-    d.x = B::load_aligned(t.dx + h);
-    d.z = B::load_aligned(t.dz + h);
-    if constexpr (S) d.y = B::load_aligned(t.dy + h);
-    const B radsum = bri + brj;
-    const B d2 = dot(d, d);
-    const B bmi = gi(a.mass), bmj = gj(a.mass);
-    const B r = xsimd::sqrt(d2);
-    const B rinv = B(1.0) / r;
-    const B delta = radsum - r;
-    const B r_star = bri * brj / (bri + brj);
-    const B m_star = bmi * bmj / (bmi + bmj);
-    const B ci = bri - 0.5 * delta, cj = brj - 0.5 * delta;
-    V v_rel, shear;
-    v_rel.x = gi(a.vx) - gj(a.vx);
-    v_rel.z = gi(a.vz) - gj(a.vz);
+    V d, shear;
+    d.x = B::load_aligned(t.dx + h), d.z = B::load_aligned(t.dz + h);
     shear.x = B::load_aligned(t.sx + h), shear.z = B::load_aligned(t.sz + h);
-    Spin w_lever;
-    if constexpr (S) {
-      v_rel.y = gi(a.vy) - gj(a.vy);
-      shear.y = B::load_aligned(t.sy + h);
-      const VecB3<Arch> wvi{gi(a.wx), gi(a.w), gi(a.wz)};
-      const VecB3<Arch> wvj{gj(a.wx), gj(a.w), gj(a.wz)};
-      w_lever = ci * wvi + cj * wvj;
-    } else {
-      w_lever = ci * gi(a.w) + cj * gj(a.w);
-    }
-    const auto c = hertz_mindlin<V, Spin, B>(law, r_star, m_star, d, rinv, delta, v_rel, w_lever,
-                                             shear, a.update_shear, a.dt);
-    shear.x.store_aligned(osx);
-    shear.z.store_aligned(osz);
-    c.force.x.store_aligned(ofx);
-    c.force.z.store_aligned(ofz);
-    if constexpr (S) {
-      shear.y.store_aligned(osy);
-      c.force.y.store_aligned(ofy);
-      const VecB3<Arch> ti = neg(ci) * c.n_cross_ft, tj = neg(cj) * c.n_cross_ft;
-      ti.x.store_aligned(otxi), ti.y.store_aligned(oti), ti.z.store_aligned(otzi);
-      tj.x.store_aligned(otxj), tj.y.store_aligned(otj), tj.z.store_aligned(otzj);
-    } else {
-      (neg(ci) * c.n_cross_ft).store_aligned(oti);
-      (neg(cj) * c.n_cross_ft).store_aligned(otj);
-    }
-    // The deepest overlap as a maximum over the lanes (every ratio is finite and positive, as
-    // the positions are finite, so the maximum is the scalar code's whatever the order; the
-    // repeated lanes repeat a value).
-    deepest = xsimd::max(deepest, delta / xsimd::min(bri, brj));
+    if constexpr (S) d.y = B::load_aligned(t.dy + h), shear.y = B::load_aligned(t.sy + h);
+    const B bri = B::load_aligned(t.ri + h), brj = B::load_aligned(t.rj + h);
+    const auto r = lane_law<Arch, S>(law, a, t.i + h, t.j + h, bri, brj, d, shear);
     const std::uint32_t* pk = t.k + h;
     if (valid == W && pk[W - 1] - pk[0] == W - 1) { // consecutive pairs (a run in contact)
       shear.x.store_unaligned(a.sx + pk[0]), shear.z.store_unaligned(a.sz + pk[0]);
       if constexpr (S) shear.y.store_unaligned(a.sy + pk[0]);
     } else {
+      shear.x.store_aligned(osx), shear.z.store_aligned(osz);
+      if constexpr (S) shear.y.store_aligned(osy);
       for (std::size_t l = 0; l < valid; ++l) {
         const std::uint32_t k = pk[l];
         a.sx[k] = osx[l], a.sz[k] = osz[l];
         if constexpr (S) a.sy[k] = osy[l];
       }
     }
-    stats.contacts += valid;
-    // pair_forces()' additions, lane by lane in list order.
-    auto add_i = [&](std::size_t l) {
-      const std::uint32_t i = pi[l];
-      a.fx[i] += ofx[l], a.fz[i] += ofz[l];
-      if constexpr (S) a.fy[i] += ofy[l], a.tx[i] += otxi[l], a.tz[i] += otzi[l];
-      a.t[i] += oti[l];
-    };
-    auto add_j = [&](std::size_t l) {
-      const std::uint32_t j = pj[l];
-      a.fx[j] += -ofx[l], a.fz[j] += -ofz[l];
-      if constexpr (S) a.fy[j] += -ofy[l], a.tx[j] += otxj[l], a.tz[j] += otzj[l];
-      a.t[j] += otj[l];
-    };
-    bool mixed = false;
-    if constexpr (Owners)
-      for (std::size_t l = 0; l < W; ++l)
-        mixed |= (pi[l] - a.own_begin >= a.own_span) | (pj[l] - a.own_begin >= a.own_span);
-    if (!mixed) {
-      for (std::size_t l = 0; l < valid; ++l) add_i(l), add_j(l);
-    } else { // owned particles only; a pair whose i another owner has counts there
-      for (std::size_t l = 0; l < valid; ++l) {
-        const bool owns_i = pi[l] - a.own_begin < a.own_span;
-        if (owns_i) add_i(l);
-        if (pj[l] - a.own_begin < a.own_span) add_j(l);
-        stats.contacts -= !owns_i;
-      }
-    }
+    add_lanes<Arch, S, Owners, false>(a, t.i + h, t.j + h, r, bri, brj, {}, nullptr, valid, stats,
+                                      deepest);
   };
 
   const std::size_t end = a.begin + a.pairs;
@@ -414,15 +410,7 @@ ContactStats compacted_batches(const ContactLaw& law, const PairBatchArgs& a) {
     for (std::size_t k0 = c0; k0 < std::min(end, c0 + chunk); k0 += W) {
       const std::uint32_t* pi = a.i + k0;
       const std::uint32_t* pj = a.j + k0;
-      auto gi = [&](const double* f) { return lanes<B>(f, pi, std::make_index_sequence<W>{}); };
-      auto gj = [&](const double* f) { return lanes<B>(f, pj, std::make_index_sequence<W>{}); };
-      const B bri = gi(a.radius), brj = gj(a.radius);
-      V d;
-      d.x = gi(a.x) - gj(a.x);
-      d.z = gi(a.z) - gj(a.z);
-      if constexpr (S) d.y = gi(a.y) - gj(a.y);
-      const B radsum = bri + brj;
-      const auto touching = dot(d, d) < radsum * radsum;
+      const auto [bri, brj, d, touching] = lane_test<Arch, S>(a, pi, pj);
       touching.store_aligned(in);
       const bool all = xsimd::all(touching);
       if (forget && !all) { // the shear of the candidates apart forgotten
