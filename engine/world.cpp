@@ -106,6 +106,24 @@ bool World::kinetic_energy_above(double limit, std::span<const std::uint32_t> so
   return !(kinetic_energy() <= limit);
 }
 
+namespace {
+// Appends the particles b .. e whose height is below z, in ascending order; runs of eight
+// wholly above are passed over with one test (most of a silo is above its outlet).
+void list_below(std::span<const double> height, std::size_t b, std::size_t e, double z,
+                std::vector<std::uint32_t>& out) {
+  std::size_t i = b;
+  for (; i + 8 <= e; i += 8) {
+    bool any = false;
+    for (std::size_t k = 0; k < 8; ++k) any |= height[i + k] < z;
+    if (!any) continue;
+    for (std::size_t k = i; k < i + 8; ++k)
+      if (height[k] < z) out.push_back(std::uint32_t(k));
+  }
+  for (; i < e; ++i)
+    if (height[i] < z) out.push_back(std::uint32_t(i));
+}
+} // namespace
+
 void World::below(double z, std::vector<std::uint32_t>& out) const {
   if (z == watch_z_ && watched_version_ == version_) { // from the last step's last pass
     out = watched_;
@@ -113,10 +131,8 @@ void World::below(double z, std::vector<std::uint32_t>& out) const {
   }
   range_lists_.resize(range_count());
   for_ranges_indexed(p_.size(), [&](std::size_t t, std::size_t b, std::size_t e) {
-    auto& l = range_lists_[t];
-    l.clear();
-    for (std::size_t i = b; i < e; ++i)
-      if (p_.z[i] < z) l.push_back(std::uint32_t(i));
+    range_lists_[t].clear();
+    list_below(p_.z, b, e, z, range_lists_[t]);
   });
   out.clear();
   for (const auto& l : range_lists_) out.insert(out.end(), l.begin(), l.end());
@@ -510,10 +526,8 @@ void World::range_walls(std::size_t t, std::size_t b, std::size_t e, bool update
 
 void World::range_watch(std::size_t t, std::size_t b, std::size_t e) {
   // The particles of this range below the watched height.
-  auto& l = range_lists_[t];
-  l.clear();
-  for (std::size_t i = b; i < e; ++i)
-    if (p_.z[i] < watch_z_) l.push_back(std::uint32_t(i));
+  range_lists_[t].clear();
+  list_below(p_.z, b, e, watch_z_, range_lists_[t]);
 }
 
 void World::settle() const {

@@ -306,3 +306,40 @@ TEST_CASE("the highest touching particle is the brute-force one, on 1 and 2 thre
   omp_set_num_threads(omp_get_num_procs());
 #endif
 }
+
+TEST_CASE("the particles below a height are the brute-force ones, watched or not, on 1 and 2 "
+          "threads",
+          "[engine][threads]") {
+  // A bed of 3000 (memory order is cell order: the particles below a height are runs with
+  // gaps), listed below heights through it, and below the watched height after a step (the
+  // list the step's last pass makes) and after a change of it (a fresh scan).
+  for (const int threads : {1, 2}) {
+    use_threads(threads);
+    World w = bed(true, false, 3000);
+    const double d = 1e-3;
+    w.watch_below(4.3 * d);
+    REQUIRE_FALSE(w.setup_forces().failed);
+    for (int s = 0; s < 5; ++s) REQUIRE_FALSE(w.step().failed);
+    auto brute = [&](double z) {
+      std::vector<std::uint32_t> out;
+      const auto h = w.heights();
+      for (std::size_t i = 0; i < h.size(); ++i)
+        if (h[i] < z) out.push_back(std::uint32_t(i));
+      return out;
+    };
+    std::vector<std::uint32_t> got;
+    for (const double z : {-1.0, 0.6 * d, 4.3 * d, 11.7 * d, 1.0}) {
+      w.below(z, got);
+      INFO("threads " << threads << ", below " << z / d << " d");
+      CHECK(got == brute(z));
+      CHECK((z < 0.0 ? got.empty() : got.size() > 0));
+    }
+    w.watch_below(7.9 * d);
+    REQUIRE_FALSE(w.step().failed);
+    w.below(7.9 * d, got);
+    CHECK(got == brute(7.9 * d));
+  }
+#ifdef _OPENMP
+  omp_set_num_threads(omp_get_num_procs());
+#endif
+}
