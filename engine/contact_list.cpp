@@ -7,7 +7,7 @@
 
 namespace silo {
 
-void ContactList::rebuild(const std::vector<std::uint64_t>& new_keys,
+void ContactList::rebuild(std::vector<std::uint64_t>& new_keys,
                           std::span<const std::uint32_t> index_of_id, bool spatial) {
   const std::size_t n = new_keys.size(), blocks = (n + block - 1) / block;
   new_sx_.resize(n), new_sz_.resize(n), new_sy_.resize(spatial ? n : 0);
@@ -25,7 +25,7 @@ void ContactList::rebuild(const std::vector<std::uint64_t>& new_keys,
       if (spatial) new_sy_[b] = kept ? sy_[a] : 0.0;
     }
   }
-  key_ = new_keys;
+  key_.swap(new_keys);
   sx_.swap(new_sx_);
   sz_.swap(new_sz_);
   sy_.swap(new_sy_);

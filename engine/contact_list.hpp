@@ -14,10 +14,11 @@ namespace silo {
 class ContactList {
 public:
   // Replaces the candidates by new_keys (sorted, unique), keeping the shear of every key that
-  // is in both lists; index_of_id maps a stable id to its memory index.
-  // spatial: the quasi-2D model, whose shear has a y component too.
-  void rebuild(const std::vector<std::uint64_t>& new_keys,
-               std::span<const std::uint32_t> index_of_id, bool spatial = false);
+  // is in both lists; index_of_id maps a stable id to its memory index. Takes the keys over
+  // (new_keys is left with the old ones: no copy). spatial: the quasi-2D model, whose shear has
+  // a y component too.
+  void rebuild(std::vector<std::uint64_t>& new_keys, std::span<const std::uint32_t> index_of_id,
+               bool spatial = false);
 
   // Updates the memory indices after the particles were permuted.
   void remap(std::span<const std::uint32_t> index_of_id);
