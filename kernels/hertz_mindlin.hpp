@@ -42,9 +42,9 @@ template <class V, class S, class R = double> struct ContactResult {
 // shear   = the contact's shear displacement, updated in place when update_shear is true
 //           (it is false only for the start-up force evaluation, LIGGGHTS' setup pass).
 template <class V, class S, class R = double>
-inline ContactResult<V, S, R> hertz_mindlin(const ContactLaw& law, R r_star, R m_star, V d, R rinv,
-                                            R delta, V v_rel, S w_lever, V& shear,
-                                            bool update_shear, double dt) {
+[[gnu::always_inline]] inline ContactResult<V, S, R>
+hertz_mindlin(const ContactLaw& law, R r_star, R m_star, V d, R rinv, R delta, V v_rel, S w_lever,
+              V& shear, bool update_shear, double dt) {
   using std::fabs, std::sqrt; // and xsimd's, found by argument-dependent lookup
   // Kinematics (surface_model_default.h): n from j to i, v_n < 0 while approaching,
   // slip velocity v_tr = v_t - (w_lever / r) x d  (= v_t - (c_i w_i + c_j w_j) x n).
