@@ -171,6 +171,10 @@ StateScan integrate_simd(const ParticleState& p, const ParticleForces& f, Vec2 g
   return out;
 }
 
+bool dense_pairs(std::size_t contacts, std::size_t candidates) {
+  return 5 * contacts >= 4 * candidates;
+}
+
 std::string simd_arch() {
   const auto a = xsimd::available_architectures();
   return a.avx512f ? "avx512f" : a.avx2 ? "avx2" : "sse2";

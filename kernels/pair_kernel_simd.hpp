@@ -187,12 +187,11 @@ ContactStats pair_forces_simd(const ContactLaw& law, const ParticleState& p, Pai
 
 // Whether the law is faster in place on every lane (PairBatchArgs::dense) for a list with that
 // many contacts among its candidates (from the last pass): from 80 % of them in contact. (On
-// this project's AVX-512 machine, docs/speed.md: in place 12-14 % faster on a lattice bed,
+// this project's AVX-512 machine, docs/speed.md: in place 12-15 % faster on a lattice bed,
 // every candidate a contact; the same speed on the settled bed of the LIGGGHTS comparison, 79 %;
-// the contacts only 10-20 % faster in the silo's discharge, 58 %.)
-inline bool dense_pairs(std::size_t contacts, std::size_t candidates) {
-  return 5 * contacts >= 4 * candidates;
-}
+// the contacts only 10-20 % faster in the silo's discharge, 58 %.) Defined out of line, as
+// everything here: the per-instruction-set files include this header.
+bool dense_pairs(std::size_t contacts, std::size_t candidates);
 
 // The instruction set pair_forces_simd() uses on this machine: "avx512f", "avx2" or "sse2".
 std::string simd_arch();
