@@ -63,7 +63,7 @@ constexpr Compress4 make_compress4() {
 constexpr Compress4 compress4 = make_compress4();
 
 // The lanes of v that bits selects, appended at dst (which has room for a whole batch beyond
-// them): a compress in registers on AVX-512, the lanes one by one elsewhere.
+// them): a compress in registers on AVX-512, a permutation table on AVX2, lane by lane on SSE2.
 template <class B> inline void append(double* dst, const B& v, unsigned bits, const bool* in) {
 #if defined(__AVX512F__)
   if constexpr (B::size == 8) {

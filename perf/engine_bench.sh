@@ -6,7 +6,7 @@
 # perf/engine_bench (kernel micro-benchmarks and the bed from 1e3 to 1e6 particles, 1 and 2
 # threads; then the bed's SIMD rows again with its ids shuffled, as a silo's are after
 # re-insertion, and with every bed 20 rows high, so that every size has the same column).
-# About 25 minutes on 2 cores.
+# About 20 minutes on 2 cores (the 20-row runs add 13 s on one thread and 9 s on two).
 #   perf/engine_bench.sh [BUILD_DIR] [OUT_DIR]
 set -euo pipefail
 build=${1:-build}
