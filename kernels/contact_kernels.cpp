@@ -1,5 +1,6 @@
 #include "contact_kernels.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <type_traits>
@@ -233,20 +234,59 @@ ContactStats wall_forces(const ContactLaw& law, const Wall& wall, const Particle
 void wall_near_list(const Wall& wall, const ParticleState& p, double reach,
                     std::vector<std::uint32_t>& near, const ShearView& s,
                     std::span<double> out_fx) {
-  near.clear();
+  // wall_contact()'s distance (its parts: wall_geometry.hpp) in a loop for each kind, on a copy
+  // of the wall (which the stores below cannot alias, so that its parts stay in registers),
+  // and for a segment only where a particle may be within reach: a rebuild lists every
+  // particle against every wall, which took a quarter of the rebuild's time with the kind
+  // tested and a root taken per particle.
+  const Wall wl = wall;
+  const std::size_t n = p.x.size();
+  near.resize(n);
+  std::size_t m = 0;
   const bool sp = p.spatial();
-  for (std::size_t i = 0; i < p.x.size(); ++i) {
-    const double r = sp ? wall_contact(wall, position<true>(p, i)).r
-                        : wall_contact(wall, position<false>(p, i)).r;
-    // The others have no shear and no force from this wall.
-    if (within_reach(r, p.radius[i], reach)) {
-      near.push_back(std::uint32_t(i));
-    } else {
+  auto list = [&](auto distance) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const bool in = within_reach(distance(i), p.radius[i], reach);
+      near[m] = std::uint32_t(i); // kept where in
+      m += in;
+      if (in) continue;
+      // The others have no shear and no force from this wall.
       s.x[i] = 0.0, s.z[i] = 0.0;
       if (sp) s.y[i] = 0.0;
       if (!out_fx.empty()) out_fx[i] = 0.0;
     }
+  };
+  const double* x = p.x.data();
+  const double* z = p.z.data();
+  switch (wl.kind) {
+  case Wall::Kind::face: {
+    const double* y = p.y.data();
+    list([&](std::size_t i) { return face_distance(wl, y[i]); });
+    break;
   }
+  case Wall::Kind::plane: // (a plane's distance in 3-D is the same: it extends along y)
+    list([&](std::size_t i) { return plane_distance(wl, Vec2{x[i], z[i]}); });
+    break;
+  case Wall::Kind::segment: { // (and a strip's)
+    const Vec2 ab = wl.b - wl.a;
+    const double ab2 = dot(ab, ab);
+    const double x0 = std::min(wl.a.x, wl.b.x), x1 = std::max(wl.a.x, wl.b.x);
+    const double z0 = std::min(wl.a.z, wl.b.z), z1 = std::max(wl.a.z, wl.b.z);
+    list([&](std::size_t i) {
+      // Surely out of reach: a finite centre twice the reach outside the segment's box (then
+      // the distance, however rounded, exceeds the reach; a NaN or an infinity takes the
+      // distance, which may be NaN, and so listed).
+      const double e = 2.0 * (p.radius[i] + reach);
+      if ((x[i] < x0 - e || x[i] > x1 + e || z[i] < z0 - e || z[i] > z1 + e) &&
+          std::isfinite(x[i]) && std::isfinite(z[i]))
+        return std::numeric_limits<double>::infinity();
+      const Vec2 d = segment_offset(wl.a, ab, ab2, Vec2{x[i], z[i]});
+      return std::sqrt(dot(d, d));
+    });
+    break;
+  }
+  }
+  near.resize(m);
 }
 
 double pair_elastic_energy(const ContactLaw& law, const ParticleState& p, PairListView list,

@@ -14,17 +14,25 @@ struct WallContact {
   double r;
 };
 
+// A plane's signed distance; a segment a-b's offset from its closest point to x (ab = b - a,
+// ab2 = |ab|^2), the closest point past either end being the end point itself, so that an end
+// acts as a point contact (a cap), and the normal turns continuously around it.
+inline double plane_distance(const Wall& wall, Vec2 x) {
+  return dot(x - wall.p, wall.n);
+}
+inline Vec2 segment_offset(Vec2 a, Vec2 ab, double ab2, Vec2 x) {
+  double s = dot(x - a, ab) / ab2;
+  s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
+  return x - (a + s * ab);
+}
+
 inline WallContact wall_contact(const Wall& wall, Vec2 x) {
   if (wall.kind == Wall::Kind::plane) {
-    const double dist = dot(x - wall.p, wall.n);
+    const double dist = plane_distance(wall, x);
     return {dist * wall.n, dist};
   }
-  // Segment: the closest point of a-b to x; past either end that is the end point itself, so
-  // an end acts as a point contact (a cap), and the normal turns continuously around it.
   const Vec2 ab = wall.b - wall.a;
-  double s = dot(x - wall.a, ab) / dot(ab, ab);
-  s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
-  const Vec2 d = x - (wall.a + s * ab);
+  const Vec2 d = segment_offset(wall.a, ab, dot(ab, ab), x);
   return {d, std::sqrt(dot(d, d))};
 }
 
@@ -42,9 +50,13 @@ struct WallContact3 {
   double r;
 };
 
+inline double face_distance(const Wall& wall, double y) {
+  return (y - wall.face_y) * wall.face_ny;
+}
+
 inline WallContact3 wall_contact(const Wall& wall, Vec3 x) {
   if (wall.kind == Wall::Kind::face) {
-    const double dist = (x.y - wall.face_y) * wall.face_ny;
+    const double dist = face_distance(wall, x.y);
     return {{0.0, dist * wall.face_ny, 0.0}, dist};
   }
   const WallContact c = wall_contact(wall, Vec2{x.x, x.z});

@@ -2,11 +2,15 @@
 // normal points from the end point to the centre. A wall contact uses R* = R_i, m* = m_i.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "collide.hpp"
 #include "contact_kernels.hpp"
+#include "rng.hpp"
+#include "wall_geometry.hpp"
 
 using namespace silo;
 
@@ -91,4 +95,61 @@ TEST_CASE("a sphere rolls off a segment end and falls", "[walls]") {
   CHECK(p.x[0] > 0.0);
   // Energy bound: it cannot be faster than a free fall from its height plus its speed.
   CHECK(max_speed <= std::sqrt(0.05 * 0.05 + 2 * 9.81 * (R - p.z[0])) * 1.0001);
+}
+
+TEST_CASE("a wall's near list is the particles within reach by wall_contact()", "[walls]") {
+  // The list's loops by kind against the definition, wall_contact() and within_reach(), on
+  // particles scattered around each wall (many at about the reach and at twice it, where the
+  // segment's quick rejection ends), centres behind a plane, a NaN, which stays listed, and
+  // infinities;
+  // the others' shear and tracked force are zeroed, the listed ones' kept.
+  const double reach = 1e-4;
+  const std::vector<Wall> walls{{Wall::Kind::plane, {0.001, 0.002}, {0.6, 0.8}, {}, {}},
+                                {Wall::Kind::segment, {}, {}, {-0.002, 0.0}, {0.003, 0.0}},
+                                {Wall::Kind::segment, {}, {}, {0.001, -0.002}, {0.001, 0.004}},
+                                {Wall::Kind::segment, {}, {}, {0.002, 0.003}, {-0.001, -0.001}},
+                                {Wall::Kind::face, {}, {}, {}, {}, -0.55e-3, 1.0},
+                                {Wall::Kind::face, {}, {}, {}, {}, 0.55e-3, -1.0}};
+  Rng rng(7);
+  const std::size_t n = 4000;
+  std::vector<double> x(n), z(n), y(n), vx(n, 0.0), vz(n, 0.0), w(n, 0.0), r(n), m(n, 1.0);
+  std::vector<double> vy(n, 0.0), wx(n, 0.0), wz(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    r[i] = rng.uniform(0.4e-3, 0.6e-3);
+    x[i] = rng.uniform(-0.004, 0.005), z[i] = rng.uniform(-0.003, 0.006);
+    y[i] = rng.uniform(-0.3e-3, 0.3e-3);
+  }
+  x[5] = std::nan("");
+  z[6] = std::numeric_limits<double>::infinity(); // (a segment along z: NaN, listed)
+  x[7] = -std::numeric_limits<double>::infinity();
+  for (const bool spatial : {false, true}) {
+    for (const Wall& wall : walls) {
+      if (wall.kind == Wall::Kind::face && !spatial) continue;
+      ParticleState s{x, z, vx, vz, w, r, m};
+      if (spatial) s.y = y, s.vy = vy, s.wx = wx, s.wz = wz;
+      std::vector<double> sx(n, 1.0), sz(n, 2.0), sy(n, 3.0), fx(n, 4.0);
+      std::vector<std::uint32_t> near;
+      wall_near_list(wall, s, reach, near,
+                     {sx, sz, spatial ? std::span<double>(sy) : std::span<double>{}}, fx);
+      std::vector<std::uint32_t> expect;
+      std::size_t close = 0; // particles within a reach of the cut
+      for (std::size_t i = 0; i < n; ++i) {
+        const double d = spatial ? wall_contact(wall, Vec3{x[i], y[i], z[i]}).r
+                                 : wall_contact(wall, Vec2{x[i], z[i]}).r;
+        if (within_reach(d, r[i], reach)) expect.push_back(std::uint32_t(i));
+        close += std::fabs(d - (r[i] + reach)) < reach;
+      }
+      CHECK(near == expect);
+      CHECK(close > 20);
+      if (wall.kind != Wall::Kind::face) CHECK(std::count(near.begin(), near.end(), 5u) == 1);
+      std::size_t listed = 0, wrong = 0;
+      for (std::size_t i = 0; i < n; ++i) {
+        const bool in = listed < near.size() && near[listed] == i;
+        listed += in;
+        wrong += sx[i] != (in ? 1.0 : 0.0) || sz[i] != (in ? 2.0 : 0.0) ||
+                 fx[i] != (in ? 4.0 : 0.0) || (spatial && sy[i] != (in ? 3.0 : 0.0));
+      }
+      CHECK(wrong == 0);
+    }
+  }
 }
