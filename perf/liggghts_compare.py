@@ -14,6 +14,7 @@ same skin (0.1 d) and write nothing during the run.
 
     python3 perf/liggghts_compare.py [--build build] [--steps 4000] [--out runs/compare]
     python3 perf/liggghts_compare.py --model quasi2d [--packing FILE] --out runs/compare_q2d
+    python3 perf/liggghts_compare.py --skin 0.1,0.2,0.3,0.4   (skins in d)
 
 --model quasi2d runs the quasi-2D model (spheres between front and back walls 1.1 d apart,
 centres in 3-D; LIGGGHTS: the same deck with two yplane walls). --packing starts from a settled
@@ -60,7 +61,7 @@ def settled_packing(build, out, model, packing):
     return list(csv.DictReader(open(path)))
 
 
-def silo_scene(rows, kind, steps, path, model):
+def silo_scene(rows, kind, steps, path, model, skin_d=0.1):
     w, a, b = W_D * D_M, 0.5 * (W_D - OUTLET_D) * D_M, 0.5 * (W_D + OUTLET_D) * D_M
     q2d = model == "quasi2d"
     with open(path, "w") as f:
@@ -68,7 +69,7 @@ def silo_scene(rows, kind, steps, path, model):
         f.write("[material]\ndensity = 2500.0\nyoungs_modulus = 5.0e6\npoisson_ratio = 0.45\n"
                 "restitution = 0.3\nfriction = 0.5\n[time]\ndt = 1.0e-5\n"
                 f"steps = {steps}\n[gravity]\ng = [0.0, -9.81]\n[output]\n"
-                f"every_steps = {steps}\n[neighbour]\nskin = {0.1 * D_M}\nsort_every = 1000\n"
+                f"every_steps = {steps}\n[neighbour]\nskin = {skin_d * D_M}\nsort_every = 1000\n"
                 "[checks]\ninitial_overlap_max = 0.05  # the settled bed is compressed by its weight\n")
         for r in rows:
             pos = f"[{r['x']}, {r['y']}, {r['z']}]" if q2d else f"[{r['x']}, {r['z']}]"
@@ -82,7 +83,7 @@ def silo_scene(rows, kind, steps, path, model):
             f.write(f"[[walls]]\ntype = \"segment\"\nfrom = [{b}, 0.0]\nto = [{w}, 0.0]\n")
 
 
-def liggghts_case(rows, kind, steps, dir_, model):
+def liggghts_case(rows, kind, steps, dir_, model, skin_d=0.1):
     w, a, b = W_D * D_M, 0.5 * (W_D - OUTLET_D) * D_M, 0.5 * (W_D + OUTLET_D) * D_M
     zmax = max(float(r["z"]) for r in rows) + 2 * D_M
     with open(os.path.join(dir_, f"{kind}.data"), "w") as f:
@@ -118,7 +119,7 @@ newton off
 communicate single vel yes
 units si
 read_data {kind}.data
-neighbor {0.1 * D_M} bin
+neighbor {skin_d * D_M} bin
 neigh_modify delay 0
 fix m1 all property/global youngsModulus peratomtype 5.e6
 fix m2 all property/global poissonsRatio peratomtype 0.45
@@ -143,25 +144,42 @@ def main():
     ap.add_argument("--out", default="runs/compare")
     ap.add_argument("--model", default="planar", choices=["planar", "quasi2d"])
     ap.add_argument("--packing", default="")
+    ap.add_argument("--skin", default="0.1",
+                    help="neighbour skins in d, comma-separated: each engine runs at each, and "
+                         "the table adds each one's fastest (silo's trajectory does not depend "
+                         "on the skin)")
     args = ap.parse_args()
+    skins = [float(v) for v in args.skin.split(",")]
     rows = settled_packing(args.build, args.out, args.model, args.packing)
     deck_dir = os.path.join(os.path.dirname(os.path.abspath(__file__)), "liggghts",
                             "" if args.model == "planar" else "quasi2d")
     os.makedirs(deck_dir, exist_ok=True)
     print(f"{len(rows)} particles, {args.steps} steps, one thread each, model {args.model}\n")
-    print("| scene | silo (particle-steps/s) | LIGGGHTS 3.8 (particle-steps/s) | ratio |")
-    print("|---|---|---|---|")
+    print("| scene | skin (d) | silo (particle-steps/s) | LIGGGHTS 3.8 (particle-steps/s) | ratio |")
+    print("|---|---|---|---|---|")
     for kind in ("bed", "discharge"):
-        scene = os.path.join(args.out, f"{kind}.toml")
-        silo_scene(rows, kind, args.steps, scene, args.model)
-        r = sh(f"OMP_NUM_THREADS=1 {args.build}/engine/silo_run {scene} --out {args.out}/{kind}.bin")
-        silo_rate = float(re.search(r"([0-9.e+]+) particle-steps/s", r.stdout).group(1))
-        liggghts_case(rows, kind, args.steps, deck_dir, args.model)
-        r = sh(f"liggghts -in {kind}.in -log none -echo none", cwd=deck_dir)
-        m = re.search(r"Loop time of ([0-9.e+-]+) on 1 procs for (\d+) steps with (\d+) atoms", r.stdout)
-        loop, nsteps, atoms = float(m.group(1)), int(m.group(2)), int(m.group(3))
-        lig_rate = nsteps * atoms / loop
-        print(f"| {kind} | {silo_rate:.3g} | {lig_rate:.3g} | {silo_rate / lig_rate:.2f} |")
+        best = [None, None]  # (rate, skin) of silo and of LIGGGHTS
+        for skin in skins:
+            scene = os.path.join(args.out, f"{kind}.toml")
+            silo_scene(rows, kind, args.steps, scene, args.model, skin)
+            r = sh(f"OMP_NUM_THREADS=1 {args.build}/engine/silo_run {scene} --out {args.out}/{kind}.bin")
+            silo_rate = float(re.search(r"([0-9.e+]+) particle-steps/s", r.stdout).group(1))
+            liggghts_case(rows, kind, args.steps, deck_dir, args.model, skin)
+            r = sh(f"liggghts -in {kind}.in -log none -echo none", cwd=deck_dir)
+            m = re.search(r"Loop time of ([0-9.e+-]+) on 1 procs for (\d+) steps with (\d+) atoms", r.stdout)
+            loop, nsteps, atoms = float(m.group(1)), int(m.group(2)), int(m.group(3))
+            lig_rate = nsteps * atoms / loop
+            print(f"| {kind} | {skin:g} | {silo_rate:.3g} | {lig_rate:.3g} | {silo_rate / lig_rate:.2f} |")
+            for k, rate in enumerate((silo_rate, lig_rate)):
+                if best[k] is None or rate > best[k][0]:
+                    best[k] = (rate, skin)
+        if len(skins) > 1:
+            (sr, ss), (lr, ls) = best
+            print(f"| {kind}, each at its fastest | {ss:g} and {ls:g} | {sr:.3g} | {lr:.3g} | "
+                  f"{sr / lr:.2f} |")
+        if skins[-1] != 0.1:  # the committed scene and deck keep a skin of 0.1 d
+            silo_scene(rows, kind, args.steps, os.path.join(args.out, f"{kind}.toml"), args.model)
+            liggghts_case(rows, kind, args.steps, deck_dir, args.model)
     for f in ("bed.data", "discharge.data"):
         os.remove(os.path.join(deck_dir, f))  # regenerated from the packing on every run
 
