@@ -7,5 +7,8 @@ add_library(silo_kernels STATIC contact_kernels.cpp integrate.cpp cell_grid.cpp
 target_include_directories(silo_kernels PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 # xsimd is header-only in /usr/include (its CMake target drags in an xtl link that Debian does
 # not ship as a library), so no target is linked.
-set_source_files_properties(simd_avx512f.cpp PROPERTIES COMPILE_OPTIONS "-mavx512f")
+# (GCC 12's _mm512_undefined_pd(), which xsimd's sqrt passes as the masked-off source, reads
+# itself uninitialised on purpose: 105 false -Wmaybe-uninitialized warnings, silenced here only.)
+set_source_files_properties(simd_avx512f.cpp PROPERTIES COMPILE_OPTIONS
+                            "-mavx512f;-Wno-maybe-uninitialized")
 set_source_files_properties(simd_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2")
