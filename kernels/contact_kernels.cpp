@@ -237,8 +237,8 @@ void wall_near_list(const Wall& wall, const ParticleState& p, double reach,
   // wall_contact()'s distance (its parts: wall_geometry.hpp) in a loop for each kind, on a copy
   // of the wall (which the stores below cannot alias, so that its parts stay in registers),
   // and for a segment only where a particle may be within reach: a rebuild lists every
-  // particle against every wall, which took a quarter of the rebuild's time with the kind
-  // tested and a root taken per particle.
+  // particle against every wall, which took about a quarter of a rebuild on the LIGGGHTS
+  // comparison's discharge with the kind tested and a root taken per particle.
   const Wall wl = wall;
   const std::size_t n = p.x.size();
   near.resize(n);
@@ -273,9 +273,9 @@ void wall_near_list(const Wall& wall, const ParticleState& p, double reach,
     const double x0 = std::min(wl.a.x, wl.b.x), x1 = std::max(wl.a.x, wl.b.x);
     const double z0 = std::min(wl.a.z, wl.b.z), z1 = std::max(wl.a.z, wl.b.z);
     list([&](std::size_t i) {
-      // Surely out of reach: a finite centre twice the reach outside the segment's box (then
-      // the distance, however rounded, exceeds the reach; a NaN or an infinity takes the
-      // distance, which may be NaN, and so listed).
+      // Surely out of reach: a finite centre more than 2 (R + reach) outside the segment's box
+      // (then the distance, however rounded, exceeds R + reach). A NaN or an infinity takes
+      // the distance, which may be NaN, and so listed.
       const double e = 2.0 * (p.radius[i] + reach);
       if ((x[i] < x0 - e || x[i] > x1 + e || z[i] < z0 - e || z[i] > z1 + e) &&
           std::isfinite(x[i]) && std::isfinite(z[i]))

@@ -99,10 +99,10 @@ TEST_CASE("a sphere rolls off a segment end and falls", "[walls]") {
 
 TEST_CASE("a wall's near list is the particles within reach by wall_contact()", "[walls]") {
   // The list's loops by kind against the definition, wall_contact() and within_reach(), on
-  // particles scattered around each wall (many at about the reach and at twice it, where the
-  // segment's quick rejection ends), centres behind a plane, a NaN, which stays listed, and
-  // infinities;
-  // the others' shear and tracked force are zeroed, the listed ones' kept.
+  // particles scattered around each wall (more than 20 within a reach of the cut, and others
+  // about where the segment's box test takes over), centres behind a plane, a NaN, which stays
+  // listed, and infinities. The others' shear and tracked force are zeroed, the listed ones'
+  // kept.
   const double reach = 1e-4;
   const std::vector<Wall> walls{{Wall::Kind::plane, {0.001, 0.002}, {0.6, 0.8}, {}, {}},
                                 {Wall::Kind::segment, {}, {}, {-0.002, 0.0}, {0.003, 0.0}},
