@@ -660,6 +660,9 @@ StepFailure World::step() {
   // The last step's final kick where it is still owed (nothing read the state since), this
   // step's first kick and the drift, and the scan of the new positions that the forces begin
   // with, in one parallel pass. The two kicks are kick()'s additions one after the other.
+  // A placement's list update reads the anchors only, so it goes first: after one that finds
+  // no new pair the shares stand, and the step keeps its one parallel region.
+  if (!placed_.empty() && !list_stale()) update_placed();
   const auto s = p_.state();
   const auto f = p_.forces();
   Scan scanned;
@@ -777,14 +780,10 @@ void World::update_placed() {
   // can touch before some particle moves half the skin from its anchor (the rebuild test). The
   // pairs left out or added in excess of a full rebuild are apart and add nothing, so the
   // forces are those a rebuild gives, bit for bit.
-  sync_pairs();
   std::sort(placed_.begin(), placed_.end());
   placed_.erase(std::unique(placed_.begin(), placed_.end()), placed_.end());
   placed_mark_.assign(index_of_id_.size(), 0);
   for (const std::uint32_t id : placed_) placed_mark_[id] = 1;
-  keys_.clear();
-  for (const std::uint64_t k : pairs_.keys())
-    if (!placed_mark_[k >> 32] && !placed_mark_[k & 0xffffffffu]) keys_.push_back(k);
   added_keys_.clear();
   const std::size_t n = p_.size();
   for (const std::uint32_t q : placed_) {
@@ -807,13 +806,22 @@ void World::update_placed() {
       if (at == near.end() || *at != i) near.insert(at, std::uint32_t(i));
     }
   }
+  placed_.clear();
+  // No placed particle within reach of another (as most re-insertions above the free surface
+  // are: 80-93 % of the updates in the reference silo's discharge): the list keeps their old
+  // pairs, apart now (a placement puts a particle apart from everything), until the next
+  // rebuild; the list and the threads' shares stand.
+  if (added_keys_.empty()) return;
+  sync_pairs();
+  keys_.clear();
+  for (const std::uint64_t k : pairs_.keys())
+    if (!placed_mark_[k >> 32] && !placed_mark_[k & 0xffffffffu]) keys_.push_back(k);
   std::sort(added_keys_.begin(), added_keys_.end());
   const std::size_t kept = keys_.size();
   keys_.insert(keys_.end(), added_keys_.begin(), added_keys_.end());
   std::inplace_merge(keys_.begin(), keys_.begin() + std::ptrdiff_t(kept), keys_.end());
   pairs_.rebuild(keys_, index_of_id_, p_.spatial);
   shares_valid_ = false;
-  placed_.clear();
 }
 
 void World::set_walls(std::vector<Wall> walls) {

@@ -109,7 +109,7 @@ std::vector<double> state_after(int threads, bool simd, bool spatial = false,
 // step.
 std::vector<double> placed_after(int threads, bool rebuild, bool spatial,
                                  std::vector<std::size_t>* sizes = nullptr,
-                                 Order order = Order::automatic) {
+                                 Order order = Order::automatic, int* kept = nullptr) {
   use_threads(threads);
   const double d = 1e-3;
   World w = bed(true, spatial, 3000, order);
@@ -148,10 +148,32 @@ std::vector<double> placed_after(int threads, bool rebuild, bool spatial,
       if (s == 120) w.sort_by_cells();
       if (rebuild) w.force_rebuild();
     }
+    std::size_t before = w.pairs().size();
+    if (s % 10 == 5 && s < 250) {
+      // One more, at rest and 2 d clear of every centre above the bed: no partner within reach
+      // (the update keeps the list, its old pairs apart until the next rebuild).
+      const auto& p = w.particles();
+      const std::uint32_t id = 75 + std::uint32_t(s / 10); // 75 .. 99: not placed above
+      std::size_t top = 0;
+      for (std::size_t i = 0; i < p.size(); ++i)
+        if (p.z[i] > p.z[top]) top = i;
+      const double x = 10 * d + 3 * d * double(s / 10);
+      double z = p.z[top] + 3 * d;
+      auto clear = [&](double zz) {
+        for (std::size_t i = 0; i < p.size(); ++i)
+          if (p.id[i] != id && std::hypot(p.x[i] - x, p.z[i] - zz) < 2 * d) return false;
+        return true;
+      };
+      while (!clear(z)) z += 0.1 * d;
+      w.place(w.index_of(id), {x, 0.0, z}, {}, {});
+      if (rebuild) w.force_rebuild();
+      before = w.pairs().size();
+    }
     const StepFailure f = w.step();
     INFO(f.what);
     REQUIRE_FALSE(f.failed);
     if (sizes) sizes->push_back(w.pairs().size());
+    if (kept && s % 10 == 5 && s < 250) *kept += w.pairs().size() == before;
   }
   return bits(w, spatial);
 }
@@ -237,16 +259,22 @@ TEST_CASE("placed particles: the list's update gives the bits of a full rebuild,
   for (const bool spatial : {false, true}) {
     std::vector<std::size_t> full_sizes, updated_sizes;
     const auto full = placed_after(1, true, spatial, &full_sizes);
-    const auto updated = placed_after(1, false, spatial, &updated_sizes);
+    int kept = 0; // the far placements after which the list stayed as it was
+    const auto updated = placed_after(1, false, spatial, &updated_sizes, Order::automatic, &kept);
     INFO((spatial ? "quasi-2D" : "planar"));
     CHECK(full.back() > 5000); // contacts: a loaded bed
     CHECK(std::memcmp(full.data(), updated.data(), full.size() * sizeof(double)) == 0);
-    // The lists did differ (the update is not a rebuild in disguise).
+    // The lists did differ (the update is not a rebuild in disguise), and most far placements
+    // kept the list (the others' steps rebuilt it for a particle that had moved half the skin).
     CHECK(full_sizes != updated_sizes);
+    CHECK(kept >= 15);
     for (int threads : {2, 3}) {
-      const auto many = placed_after(threads, false, spatial);
+      int kept_many = 0;
+      const auto many =
+          placed_after(threads, false, spatial, nullptr, Order::automatic, &kept_many);
       INFO(threads << " threads");
       CHECK(std::memcmp(full.data(), many.data(), full.size() * sizeof(double)) == 0);
+      CHECK(kept_many == kept);
     }
     for (int threads : {1, 2, 3}) { // the pairs in memory order, through the list's updates
       const auto many = placed_after(threads, false, spatial, nullptr, Order::memory);
