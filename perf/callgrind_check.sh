@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Perf regression check: the instruction count (valgrind --tool=callgrind, one thread) of
 # fixed short scenes, a settled lattice of 1000 particles in a box stepped 300 times (planar and
-# quasi-2D: every candidate pair a contact), and the planar lattice loosened by a jitter (about
-# half of its candidates apart: the pair kernel's other path, the law on the contacts only),
+# quasi-2D: every candidate pair a contact), and the planar lattice loosened by a jitter (37 %
+# of its candidates in contact: the pair kernel's other path, the law on the contacts only),
 # against the committed baselines perf/callgrind_baseline{,_quasi2d,_mixed}.txt; fails on an
 # increase of more than 5 %.
 # Valgrind does not run AVX-512: under it the SIMD kernel dispatches to AVX2 by itself, so the

@@ -148,8 +148,9 @@ std::vector<double> placed_after(int threads, bool rebuild, bool spatial,
       if (s == 120) w.sort_by_cells();
       if (rebuild) w.force_rebuild();
     }
-    std::size_t before = w.pairs().size();
-    if (s % 10 == 5 && s < 250) {
+    const bool far = s % 10 == 5 && s < 250;
+    std::size_t before = 0; // the list's size right after a far placement
+    if (far) {
       // One more, at rest and 2 d clear of every centre above the bed: no partner within reach
       // (the update keeps the list, its old pairs apart until the next rebuild).
       const auto& p = w.particles();
@@ -173,7 +174,7 @@ std::vector<double> placed_after(int threads, bool rebuild, bool spatial,
     INFO(f.what);
     REQUIRE_FALSE(f.failed);
     if (sizes) sizes->push_back(w.pairs().size());
-    if (kept && s % 10 == 5 && s < 250) *kept += w.pairs().size() == before;
+    if (kept && far) *kept += w.pairs().size() == before;
   }
   return bits(w, spatial);
 }
