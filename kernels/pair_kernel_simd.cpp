@@ -54,43 +54,45 @@ ContactStats pair_forces_simd(const ContactLaw& law, const ParticleState& p, Pai
   return stats;
 }
 
+WallBatchArgs wall_args(const Wall& wall, const ParticleState& p,
+                        std::span<const std::uint32_t> near, const ShearView& s,
+                        const ParticleForces& f, double dt, bool update_shear,
+                        std::span<double> out_fx, std::span<double> out_fz) {
+  auto out = [](std::span<double> o) { return o.empty() ? nullptr : o.data(); };
+  WallBatchArgs a{};
+  a.x = p.x.data(), a.z = p.z.data(), a.vx = p.vx.data(), a.vz = p.vz.data();
+  a.w = p.w.data(), a.radius = p.radius.data(), a.mass = p.mass.data();
+  a.near = near.data(), a.count = near.size();
+  a.sx = s.x.data(), a.sz = s.z.data();
+  a.fx = f.fx.data(), a.fz = f.fz.data(), a.t = f.t.data();
+  if (p.spatial()) {
+    a.y = p.y.data(), a.vy = p.vy.data(), a.wx = p.wx.data(), a.wz = p.wz.data();
+    a.sy = s.y.data(), a.fy = f.fy.data(), a.tx = f.tx.data(), a.tz = f.tz.data();
+  }
+  a.out_fx = out(out_fx), a.out_fz = out(out_fz);
+  a.kind = wall.kind;
+  a.px = wall.p.x, a.pz = wall.p.z, a.nx = wall.n.x, a.nz = wall.n.z;
+  const Vec2 ab = wall.b - wall.a; // as wall_contact() computes them
+  a.ax = wall.a.x, a.az = wall.a.z, a.abx = ab.x, a.abz = ab.z, a.ab2 = dot(ab, ab);
+  a.face_y = wall.face_y, a.face_ny = wall.face_ny;
+  a.dt = dt, a.update_shear = update_shear;
+  return a;
+}
+
 ContactStats wall_forces_simd(const ContactLaw& law, const Wall& wall, const ParticleState& p,
                               std::span<const std::uint32_t> near, const ShearView& s,
                               const ParticleForces& f, double dt, bool update_shear,
                               std::span<double> out_fx, std::span<double> out_fz) {
-  if (!p.spatial() || wall.kind != Wall::Kind::face)
-    return wall_forces(law, wall, p, near, s, f, dt, update_shear, out_fx, out_fz);
-  static auto kernel = xsimd::dispatch<Archs>(FaceKernel{});
+  static auto kernel = xsimd::dispatch<Archs>(WallKernel{});
   const std::size_t full = near.size() - near.size() % simd_width();
-  const FaceBatchArgs args{p.x.data(),
-                           p.y.data(),
-                           p.z.data(),
-                           p.vx.data(),
-                           p.vy.data(),
-                           p.vz.data(),
-                           p.wx.data(),
-                           p.w.data(),
-                           p.wz.data(),
-                           p.radius.data(),
-                           p.mass.data(),
-                           near.data(),
-                           full,
-                           s.x.data(),
-                           s.y.data(),
-                           s.z.data(),
-                           f.fx.data(),
-                           f.fy.data(),
-                           f.fz.data(),
-                           f.tx.data(),
-                           f.t.data(),
-                           f.tz.data(),
-                           out_fx.empty() ? nullptr : out_fx.data(),
-                           out_fz.empty() ? nullptr : out_fz.data(),
-                           wall.face_y,
-                           wall.face_ny,
-                           dt,
-                           update_shear};
-  ContactStats stats = full ? kernel(law, args) : ContactStats{};
+  ContactStats stats;
+  if (full && (p.spatial() || wall.kind != Wall::Kind::face)) {
+    WallBatchArgs a = wall_args(wall, p, near, s, f, dt, update_shear, out_fx, out_fz);
+    a.count = full;
+    stats = kernel(law, a);
+  } else {
+    stats = wall_forces(law, wall, p, near.first(full), s, f, dt, update_shear, out_fx, out_fz);
+  }
   if (full < near.size())
     merge(stats,
           wall_forces(law, wall, p, near.subspan(full), s, f, dt, update_shear, out_fx, out_fz));

@@ -40,19 +40,33 @@ struct PairBatchArgs {
   bool dense = false;
 };
 
-// A front or back wall of the quasi-2D model against the particles near it (Wall::Kind::face;
-// every particle is near), in batches: wall_forces() lane by lane, bit for bit.
-struct FaceBatchArgs {
-  const double *x, *y, *z, *vx, *vy, *vz, *wx, *w, *wz, *radius, *mass;
+// One wall against the particles near it, in batches: wall_forces() lane by lane, bit for bit
+// (WallKernel). Any kind: a plane or a segment (in the quasi-2D model a plane along y or a
+// strip), or a face of the quasi-2D model. Quasi-2D when vy is set (then y, wx, wz, sy, fy, tx
+// and tz too).
+struct WallBatchArgs {
+  const double *x, *z, *vx, *vz, *w, *radius, *mass;
+  const double *y = nullptr, *vy = nullptr, *wx = nullptr, *wz = nullptr;
   const std::uint32_t* near; // the particles near .. near + count (count: batch multiple)
   std::size_t count;
-  double *sx, *sy, *sz;               // the wall's shear, by particle
-  double *fx, *fy, *fz, *tx, *t, *tz; // forces and torques, added to
-  double *out_fx, *out_fz;            // null, or this wall's force per particle
-  double face_y, face_ny;
+  double *sx, *sz, *sy = nullptr; // the wall's shear, by particle
+  double *fx, *fz, *t;            // forces and torques, added to
+  double *fy = nullptr, *tx = nullptr, *tz = nullptr;
+  double *out_fx = nullptr, *out_fz = nullptr; // null, or this wall's force per particle
+  Wall::Kind kind;
+  double px, pz, nx, nz;        // a plane: a point on it and its unit normal
+  double ax, az, abx, abz, ab2; // a segment: its end a, b - a and |b - a|^2
+  double face_y, face_ny;       // a face
   double dt;
   bool update_shear;
 };
+
+// The arguments for wall against the particles near of p (count: all of them; a kernel call
+// needs a batch multiple).
+WallBatchArgs wall_args(const Wall& wall, const ParticleState& p,
+                        std::span<const std::uint32_t> near, const ShearView& s,
+                        const ParticleForces& f, double dt, bool update_shear,
+                        std::span<double> out_fx = {}, std::span<double> out_fz = {});
 
 // The quasi-2D model's two faces (the front then the back wall, consecutive in the walls'
 // order) against the particles 0 .. count (a batch multiple) in one pass. A sphere touches
@@ -112,9 +126,9 @@ struct IntegrateKernel {
   template <class Arch> StateScan operator()(Arch, const IntegrateArgs& a) const;
 };
 
-struct FaceKernel {
+struct WallKernel {
   template <class Arch>
-  ContactStats operator()(Arch, const ContactLaw& law, const FaceBatchArgs& a) const;
+  ContactStats operator()(Arch, const ContactLaw& law, const WallBatchArgs& a) const;
 };
 
 struct PairKernel {
@@ -145,16 +159,16 @@ extern template ContactStats FacesKernel::operator()<xsimd::avx2>(xsimd::avx2, c
 extern template ContactStats FacesKernel::operator()<xsimd::sse2>(xsimd::sse2, const ContactLaw&,
                                                                   const FacesBatchArgs&) const;
 
-extern template ContactStats FaceKernel::operator()<xsimd::avx512f>(xsimd::avx512f,
+extern template ContactStats WallKernel::operator()<xsimd::avx512f>(xsimd::avx512f,
                                                                     const ContactLaw&,
-                                                                    const FaceBatchArgs&) const;
-extern template ContactStats FaceKernel::operator()<xsimd::avx2>(xsimd::avx2, const ContactLaw&,
-                                                                 const FaceBatchArgs&) const;
-extern template ContactStats FaceKernel::operator()<xsimd::sse2>(xsimd::sse2, const ContactLaw&,
-                                                                 const FaceBatchArgs&) const;
+                                                                    const WallBatchArgs&) const;
+extern template ContactStats WallKernel::operator()<xsimd::avx2>(xsimd::avx2, const ContactLaw&,
+                                                                 const WallBatchArgs&) const;
+extern template ContactStats WallKernel::operator()<xsimd::sse2>(xsimd::sse2, const ContactLaw&,
+                                                                 const WallBatchArgs&) const;
 
-// wall_forces() on the best instruction set for the quasi-2D model's front and back walls (the
-// last particles that do not fill a batch, and every other wall, by the scalar code).
+// wall_forces() on the best instruction set, for every kind of wall (the last particles that do
+// not fill a batch by the scalar code; a face in the planar model, which has none, all of them).
 ContactStats wall_forces_simd(const ContactLaw& law, const Wall& wall, const ParticleState& p,
                               std::span<const std::uint32_t> near, const ShearView& s,
                               const ParticleForces& f, double dt, bool update_shear,

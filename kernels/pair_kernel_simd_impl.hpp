@@ -520,51 +520,74 @@ template <class Arch> StateScan IntegrateKernel::operator()(Arch, const Integrat
 }
 
 namespace {
-// wall_forces()' contact law for a face (Wall::Kind::face) on a batch: the centres at signed
-// distance dist along the normal (0, ny, 0), with their radii, masses, velocities and spins;
-// updates shear. Returns the law's result, the torque and the overlap.
-template <class Arch> struct FaceContact {
-  ContactResult<VecB3<Arch>, VecB3<Arch>, Batch<Arch>> c;
-  VecB3<Arch> torque;
+// wall_forces()' contact law on a batch of wall contacts: the centres at d from their contact
+// points, r = |d| (a plane's or a face's signed distance), with their radii, masses,
+// velocities and spins; updates shear. The law's result, the torque and the overlap.
+template <class Arch, class V, class Spin> struct WallLaw {
+  ContactResult<V, Spin, Batch<Arch>> c;
+  Spin torque;
   Batch<Arch> delta;
 };
-template <class Arch>
-inline FaceContact<Arch>
-face_law(const ContactLaw& law, const Batch<Arch>& br, const Batch<Arch>& m,
-         const Batch<Arch>& dist, const Batch<Arch>& ny, const VecB3<Arch>& v,
-         const VecB3<Arch>& spin, VecB3<Arch>& shear, bool update_shear, double dt) {
+template <class Arch, class V, class Spin>
+inline WallLaw<Arch, V, Spin> wall_law(const ContactLaw& law, const Batch<Arch>& br,
+                                       const Batch<Arch>& m, const V& d, const Batch<Arch>& r,
+                                       const V& v, const Spin& spin, V& shear, bool update_shear,
+                                       double dt) {
   using B = Batch<Arch>;
-  const VecB3<Arch> d{B(0.0), dist * ny, B(0.0)};
-  const B rinv = B(1.0) / dist;
-  const B delta = br - dist;
+  const B rinv = B(1.0) / r;
+  const B delta = br - r;
   const B ci = br - 0.5 * delta;
-  const auto c = hertz_mindlin<VecB3<Arch>, VecB3<Arch>, B>(law, br, m, d, rinv, delta, v,
-                                                            ci * spin, shear, update_shear, dt);
+  const auto c =
+      hertz_mindlin<V, Spin, B>(law, br, m, d, rinv, delta, v, ci * spin, shear, update_shear, dt);
   return {c, neg(ci) * c.n_cross_ft, delta};
 }
-} // namespace
 
-template <class Arch>
-ContactStats FaceKernel::operator()(Arch, const ContactLaw& law, const FaceBatchArgs& a) const {
+// WallKernel for one model (S: quasi-2D) and one kind of wall K.
+template <class Arch, bool S, Wall::Kind K>
+ContactStats wall_batches(const ContactLaw& law, const WallBatchArgs& a) {
+  static_assert(S || K != Wall::Kind::face, "a face is a wall of the quasi-2D model");
   using B = Batch<Arch>;
-  using V = VecB3<Arch>;
+  using V = std::conditional_t<S, VecB3<Arch>, VecB<Arch>>;
+  using Spin = std::conditional_t<S, VecB3<Arch>, B>;
   constexpr std::size_t W = B::size;
+  constexpr std::size_t Y = S ? W : 1; // the y lanes' storage (unused when planar)
   ContactStats stats;
-  alignas(64) double osx[W], osy[W], osz[W], ofx[W], ofy[W], ofz[W], otx[W], oty[W], otz[W];
-  alignas(64) double oratio[W], odist[W];
+  alignas(64) double osx[W], osz[W], ofx[W], ofz[W], ot[W], oratio[W], odist[W];
+  alignas(64) double osy[Y], ofy[Y], otx[Y], otz[Y];
   alignas(64) bool in[W];
-  const B face_y(a.face_y), face_ny(a.face_ny);
+  const B zero(0.0), one(1.0);
   for (std::size_t k0 = 0; k0 < a.count; k0 += W) {
     const std::uint32_t* q = a.near + k0;
     auto get = [&](const double* f) { return lanes<B>(f, q, std::make_index_sequence<W>{}); };
     const B br = get(a.radius);
-    // wall_contact() of a face: the signed distance along its normal; touching iff below R.
-    const B dist = (get(a.y) - face_y) * face_ny;
-    const auto touching = dist < br;
+    // wall_contact() (wall_geometry.hpp) and wall_touches(): d from the contact point to the
+    // centre (zero where not set), r its length (a plane's or a face's signed distance).
+    V d;
+    B r;
+    Mask<Arch> touching;
+    if constexpr (K == Wall::Kind::face) {
+      r = (get(a.y) - B(a.face_y)) * B(a.face_ny);
+      d.y = r * B(a.face_ny);
+      touching = r < br;
+    } else if constexpr (K == Wall::Kind::segment) {
+      const B x = get(a.x), z = get(a.z), ax(a.ax), az(a.az), abx(a.abx), abz(a.abz);
+      B s = ((x - ax) * abx + (z - az) * abz) / B(a.ab2);
+      s = xsimd::select(s < zero, zero, xsimd::select(s > one, one, s));
+      d.x = x - (ax + s * abx), d.z = z - (az + s * abz);
+      const B d2 = d.x * d.x + d.z * d.z;
+      r = xsimd::sqrt(d2);
+      touching = d2 < br * br;
+    } else {
+      const B nx(a.nx), nz(a.nz);
+      r = (get(a.x) - B(a.px)) * nx + (get(a.z) - B(a.pz)) * nz;
+      d.x = r * nx, d.z = r * nz;
+      touching = r < br;
+    }
     touching.store_aligned(in);
     auto apart = [&](std::size_t l) {
       const std::uint32_t i = q[l];
-      a.sx[i] = 0.0, a.sy[i] = 0.0, a.sz[i] = 0.0;
+      a.sx[i] = 0.0, a.sz[i] = 0.0;
+      if constexpr (S) a.sy[i] = 0.0;
       if (a.out_fx) a.out_fx[i] = 0.0;
       if (a.out_fz) a.out_fz[i] = 0.0;
     };
@@ -572,16 +595,28 @@ ContactStats FaceKernel::operator()(Arch, const ContactLaw& law, const FaceBatch
       for (std::size_t l = 0; l < W; ++l) apart(l);
       continue;
     }
-    V shear{get(a.sx), get(a.sy), get(a.sz)};
+    V shear, v;
+    shear.x = get(a.sx), shear.z = get(a.sz);
+    v.x = get(a.vx), v.z = get(a.vz);
+    Spin spin;
+    if constexpr (S) {
+      shear.y = get(a.sy), v.y = get(a.vy);
+      spin = VecB3<Arch>{get(a.wx), get(a.w), get(a.wz)};
+    } else {
+      spin = get(a.w);
+    }
     const auto [c, torque, delta] =
-        face_law<Arch>(law, br, get(a.mass), dist, face_ny, V{get(a.vx), get(a.vy), get(a.vz)},
-                       V{get(a.wx), get(a.w), get(a.wz)}, shear, a.update_shear, a.dt);
-    const B ratio = delta / br;
-    c.force.x.store_aligned(ofx), c.force.y.store_aligned(ofy), c.force.z.store_aligned(ofz);
-    torque.x.store_aligned(otx), torque.y.store_aligned(oty), torque.z.store_aligned(otz);
-    shear.x.store_aligned(osx), shear.y.store_aligned(osy), shear.z.store_aligned(osz);
-    ratio.store_aligned(oratio);
-    dist.store_aligned(odist);
+        wall_law<Arch>(law, br, get(a.mass), d, r, v, spin, shear, a.update_shear, a.dt);
+    c.force.x.store_aligned(ofx), c.force.z.store_aligned(ofz);
+    shear.x.store_aligned(osx), shear.z.store_aligned(osz);
+    if constexpr (S) {
+      c.force.y.store_aligned(ofy), shear.y.store_aligned(osy);
+      torque.x.store_aligned(otx), torque.y.store_aligned(ot), torque.z.store_aligned(otz);
+    } else {
+      torque.store_aligned(ot);
+    }
+    (delta / br).store_aligned(oratio);
+    r.store_aligned(odist);
     for (std::size_t l = 0; l < W; ++l) {
       const std::uint32_t i = q[l];
       if (!in[l]) {
@@ -593,15 +628,28 @@ ContactStats FaceKernel::operator()(Arch, const ContactLaw& law, const FaceBatch
         stats.max_overlap_ratio = std::numeric_limits<double>::infinity();
         continue;
       }
-      a.sx[i] = osx[l], a.sy[i] = osy[l], a.sz[i] = osz[l];
-      a.fx[i] += ofx[l], a.fz[i] += ofz[l], a.fy[i] += ofy[l];
-      a.tx[i] += otx[l], a.t[i] += oty[l], a.tz[i] += otz[l];
+      a.sx[i] = osx[l], a.sz[i] = osz[l];
+      a.fx[i] += ofx[l], a.fz[i] += ofz[l];
+      if constexpr (S) a.sy[i] = osy[l], a.fy[i] += ofy[l], a.tx[i] += otx[l], a.tz[i] += otz[l];
+      a.t[i] += ot[l];
       if (a.out_fx) a.out_fx[i] = ofx[l];
       if (a.out_fz) a.out_fz[i] = ofz[l];
       if (!(oratio[l] <= stats.max_overlap_ratio)) stats.max_overlap_ratio = oratio[l];
     }
   }
   return stats;
+}
+} // namespace
+
+template <class Arch>
+ContactStats WallKernel::operator()(Arch, const ContactLaw& law, const WallBatchArgs& a) const {
+  using K = Wall::Kind;
+  if (a.kind == K::face) return wall_batches<Arch, true, K::face>(law, a);
+  if (a.vy)
+    return a.kind == K::segment ? wall_batches<Arch, true, K::segment>(law, a)
+                                : wall_batches<Arch, true, K::plane>(law, a);
+  return a.kind == K::segment ? wall_batches<Arch, false, K::segment>(law, a)
+                              : wall_batches<Arch, false, K::plane>(law, a);
 }
 
 template <class Arch>
@@ -633,21 +681,26 @@ ContactStats FacesKernel::operator()(Arch, const ContactLaw& law, const FacesBat
       alignas(64) std::uint32_t near[W];
       for (std::size_t l = 0; l < W; ++l) near[l] = std::uint32_t(i + l);
       for (int f = 0; f < 2; ++f) {
-        const FaceBatchArgs one{
-            nullptr, a.y,         nullptr,  a.vx,        a.vy,         a.vz, a.wx,
-            a.w,     a.wz,        a.radius, a.mass,      near,         W,    a.sx[f],
-            a.sy[f], a.sz[f],     a.fx,     a.fy,        a.fz,         a.tx, a.t,
-            a.tz,    a.out_fx[f], nullptr,  a.face_y[f], a.face_ny[f], a.dt, a.update_shear};
-        merge(stats, FaceKernel{}(Arch{}, law, one));
+        WallBatchArgs one{};
+        one.y = a.y, one.vx = a.vx, one.vy = a.vy, one.vz = a.vz;
+        one.wx = a.wx, one.w = a.w, one.wz = a.wz, one.radius = a.radius, one.mass = a.mass;
+        one.near = near, one.count = W;
+        one.sx = a.sx[f], one.sy = a.sy[f], one.sz = a.sz[f];
+        one.fx = a.fx, one.fy = a.fy, one.fz = a.fz, one.tx = a.tx, one.t = a.t, one.tz = a.tz;
+        one.out_fx = a.out_fx[f];
+        one.kind = Wall::Kind::face, one.face_y = a.face_y[f], one.face_ny = a.face_ny[f];
+        one.dt = a.dt, one.update_shear = a.update_shear;
+        merge(stats, wall_batches<Arch, true, Wall::Kind::face>(law, one));
       }
       continue;
     }
     // One face per lane (the one touched; the other face's values where neither is, unused).
     auto pick = [&](double* const* f) { return xsimd::select(t0, get(f[0]), get(f[1])); };
     V shear{pick(a.sx), pick(a.sy), pick(a.sz)};
-    const auto [c, torque, delta] = face_law<Arch>(
-        law, br, get(a.mass), dist, xsimd::select(t0, ny0, ny1), V{get(a.vx), get(a.vy), get(a.vz)},
-        V{get(a.wx), get(a.w), get(a.wz)}, shear, a.update_shear, a.dt);
+    const auto [c, torque, delta] =
+        wall_law<Arch>(law, br, get(a.mass), V{zero, dist * xsimd::select(t0, ny0, ny1), zero},
+                       dist, V{get(a.vx), get(a.vy), get(a.vz)}, V{get(a.wx), get(a.w), get(a.wz)},
+                       shear, a.update_shear, a.dt);
     // A lane apart from a face gets zero shear from it; a lane adds +0 where it touches
     // neither, which leaves its sums unchanged (contact_kernels.hpp).
     const std::array<Mask<Arch>, 2> touches{t0, t1};

@@ -28,6 +28,19 @@ struct Case {
   std::vector<std::uint32_t> i, j;
 };
 
+// The reference material's law with the options the tests' variants switch: the force
+// limited, no tangential damping, e = 1 (beta = 0: zero damping coefficients), the shear of
+// pairs apart kept until a rebuild.
+ContactLaw variant_law(bool limit_force, bool no_damping, bool elastic, bool keep_shear) {
+  Material mat;
+  if (elastic) mat.restitution = 1.0;
+  ContactLaw law = mix(mat, mat);
+  law.limit_force = limit_force;
+  law.tangential_damping = !no_damping;
+  law.keep_shear_until_rebuild = keep_shear;
+  return law;
+}
+
 // Pairs (2k, 2k+1) at random distances around touching, plus random far pairs; random
 // velocities, spins and shear (some springs beyond the Coulomb limit, some zero).
 Case make_case(std::size_t pairs, std::uint64_t seed) {
@@ -130,12 +143,7 @@ TEST_CASE("SIMD pair kernel equals the scalar kernel bit for bit", "[kernels][si
   for (std::size_t pairs : {203u, 64u})
     for (int variant = 0; variant < 96; ++variant) {
       const int layout = variant / 32;
-      Material mat;
-      if (variant & 16) mat.restitution = 1.0; // beta = 0: zero damping coefficients
-      ContactLaw law = mix(mat, mat);
-      law.limit_force = variant & 1;
-      law.tangential_damping = !(variant & 2);
-      law.keep_shear_until_rebuild = variant & 4;
+      const ContactLaw law = variant_law(variant & 1, variant & 2, variant & 16, variant & 4);
       const bool update = !(variant & 8);
       const double dt = 1e-5;
       Case base = make_case(pairs, 100 + std::uint64_t(variant % 32));
@@ -292,12 +300,7 @@ TEST_CASE("quasi-2D: SIMD pair and face-wall kernels equal the scalar ones bit f
       // Bits: 1 limit_force, 2 no tangential damping, 4 no shear update, 8 e = 1, 16 gaps in
       // the face's near list, 32 the face's force per particle asked for, 64 far pairs in a
       // shuffled list, with the shear of pairs apart kept.
-      Material mat;
-      if (variant & 8) mat.restitution = 1.0;
-      ContactLaw law = mix(mat, mat);
-      law.limit_force = variant & 1;
-      law.tangential_damping = !(variant & 2);
-      law.keep_shear_until_rebuild = variant & 64;
+      const ContactLaw law = variant_law(variant & 1, variant & 2, variant & 8, variant & 64);
       const bool update = !(variant & 4);
       const double dt = 1e-5;
       const Wall face = front_wall(1.1e-3);
@@ -355,16 +358,10 @@ TEST_CASE("quasi-2D: SIMD pair and face-wall kernels equal the scalar ones bit f
               },
               [&](Case3& c, const Wall& wall) {
                 const std::size_t n = c.near.size(), full = n - n % width;
-                const FaceBatchArgs args{c.x.data(),  c.y.data(),   c.z.data(),   c.vx.data(),
-                                         c.vy.data(), c.vz.data(),  c.wx.data(),  c.w.data(),
-                                         c.wz.data(), c.r.data(),   c.m.data(),   c.near.data(),
-                                         full,        c.wsx.data(), c.wsy.data(), c.wsz.data(),
-                                         c.fx.data(), c.fy.data(),  c.fz.data(),  c.tx.data(),
-                                         c.t.data(),  c.tz.data(),  nullptr,      nullptr,
-                                         wall.face_y, wall.face_ny, dt,           update};
-                FaceBatchArgs with = args;
-                if (outs) with.out_fx = c.ofx.data(), with.out_fz = c.ofz.data();
-                ContactStats st = FaceKernel{}(Arch{}, law, with);
+                WallBatchArgs args = wall_args(wall, c.state(), c.near, {c.wsx, c.wsz, c.wsy},
+                                               c.forces(), dt, update, out_x(c), out_z(c));
+                args.count = full;
+                ContactStats st = WallKernel{}(Arch{}, law, args);
                 merge(st, wall_forces(law, wall, c.state(), std::span(c.near).subspan(full),
                                       {c.wsx, c.wsz, c.wsy}, c.forces(), dt, update, out_x(c),
                                       out_z(c)));
@@ -394,6 +391,139 @@ TEST_CASE("quasi-2D: SIMD pair and face-wall kernels equal the scalar ones bit f
           });
     }
   CHECK(checked >= 384);
+}
+
+namespace {
+// Particles about a plane or a segment (both models): centres along it (a segment's from before
+// one end to past the other, so that the caps are hit too) at distances around touching, some
+// behind a plane; random velocities, spins, shear (some springs beyond the Coulomb limit, some
+// zero) and forces already summed. gaps: every fourth particle left out of the near list;
+// failures: centres on the wall (a plane's point, a segment's end) or behind a plane, which are
+// reported and add nothing, and a NaN centre, which is apart.
+struct WallCase {
+  std::vector<double> x, y, z, vx, vy, vz, wx, w, wz, r, m, fx, fy, fz, tx, t, tz;
+  std::vector<double> sx, sy, sz, ofx, ofz;
+  std::vector<std::uint32_t> near;
+  bool spatial = false;
+  ParticleState state() {
+    return spatial ? ParticleState{x, z, vx, vz, w, r, m, y, vy, wx, wz}
+                   : ParticleState{x, z, vx, vz, w, r, m};
+  }
+  ParticleForces forces() {
+    return spatial ? ParticleForces{fx, fz, t, fy, tx, tz} : ParticleForces{fx, fz, t};
+  }
+  ShearView shear() { return spatial ? ShearView{sx, sz, sy} : ShearView{sx, sz}; }
+  bool operator==(const WallCase& o) const {
+    for (auto f : {&WallCase::x,  &WallCase::y,  &WallCase::z,  &WallCase::vx,  &WallCase::vy,
+                   &WallCase::vz, &WallCase::wx, &WallCase::w,  &WallCase::wz,  &WallCase::fx,
+                   &WallCase::fy, &WallCase::fz, &WallCase::tx, &WallCase::t,   &WallCase::tz,
+                   &WallCase::sx, &WallCase::sy, &WallCase::sz, &WallCase::ofx, &WallCase::ofz})
+      if (!same(this->*f, o.*f)) return false;
+    return true;
+  }
+};
+
+WallCase make_wall_case(const Wall& wall, std::size_t n, bool spatial, bool gaps, bool failures,
+                        std::uint64_t seed) {
+  std::mt19937_64 g(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  WallCase c;
+  c.spatial = spatial;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double r = 0.5e-3 * (0.9 + 0.2 * u(g));
+    c.r.push_back(r), c.m.push_back(sphere_mass(r, 2500.0));
+    for (auto* v : {&c.vx, &c.vy, &c.vz}) v->push_back(2 * u(g) - 1);
+    for (auto* v : {&c.wx, &c.w, &c.wz}) v->push_back(1000 * (u(g) - 0.5));
+    for (auto* v : {&c.fx, &c.fy, &c.fz}) v->push_back(1e-3 * (u(g) - 0.5));
+    for (auto* v : {&c.tx, &c.t, &c.tz}) v->push_back(1e-7 * (u(g) - 0.5));
+    const double s = u(g) < 0.2 ? 0.0 : 2e-5 * u(g) * u(g);
+    for (auto* v : {&c.sx, &c.sy, &c.sz}) v->push_back(s * (u(g) - 0.5));
+    c.ofx.push_back(7.0), c.ofz.push_back(7.0); // stale
+    const double behind = u(g), dist = r * (failures && behind < 0.05 ? -0.01 : 0.8 + 0.3 * u(g));
+    Vec2 at;
+    if (wall.kind == Wall::Kind::plane) {
+      const Vec2 along{wall.n.z, -wall.n.x};
+      at = wall.p + (0.02 * (u(g) - 0.5)) * along + dist * wall.n;
+      if (failures && k % 29 == 3) at = wall.p;
+    } else {
+      const double f = 1.6 * u(g) - 0.3, a = 6.283185307179586 * u(g);
+      at = wall.a + f * (wall.b - wall.a) + dist * Vec2{std::cos(a), std::sin(a)};
+      if (failures && k % 29 == 3) at = wall.a;
+    }
+    if (failures && k % 31 == 7) at.x = std::numeric_limits<double>::quiet_NaN();
+    c.x.push_back(at.x), c.z.push_back(at.z), c.y.push_back(spatial ? 1e-4 * (u(g) - 0.5) : 0.0);
+    if (!gaps || k % 4 != 1) c.near.push_back(std::uint32_t(k));
+  }
+  return c;
+}
+} // namespace
+
+TEST_CASE("SIMD plane and segment wall kernels equal the scalar one bit for bit",
+          "[kernels][simd][walls]") {
+  const auto avail = xsimd::available_architectures();
+  const double dt = 1e-5;
+  const double c = 0.3 / std::sqrt(0.3 * 0.3 + 0.95 * 0.95),
+               s = 0.95 / std::sqrt(0.3 * 0.3 + 0.95 * 0.95);
+  const std::vector<Wall> walls{
+      {Wall::Kind::plane, {1e-3, 5e-4}, {c, s}, {}, {}},         // a tilted plane
+      {Wall::Kind::plane, {0.0, 0.0}, {1.0, 0.0}, {}, {}},       // a side wall
+      {Wall::Kind::segment, {}, {}, {0.0, 0.0}, {0.02, -0.005}}, // a sloped segment
+      {Wall::Kind::segment, {}, {}, {-0.01, 0.0}, {0.0, 0.0}}};  // a level one
+  int checked = 0;
+  for (const bool spatial : {false, true})
+    for (std::size_t w = 0; w < walls.size(); ++w)
+      for (int variant = 0; variant < 128; ++variant) {
+        // Bits: 1 limit_force, 2 no tangential damping, 4 no shear update, 8 e = 1, 16 gaps in
+        // the near list, 32 the wall's force per particle asked for, 64 failures.
+        const ContactLaw law = variant_law(variant & 1, variant & 2, variant & 8, false);
+        const bool update = !(variant & 4), outs = variant & 32;
+        const Wall& wall = walls[w];
+        const WallCase base = make_wall_case(wall, 203, spatial, variant & 16, variant & 64,
+                                             900 + std::uint64_t(variant) + 128 * w);
+        auto out_x = [&](WallCase& k) {
+          return outs ? std::span<double>(k.ofx) : std::span<double>{};
+        };
+        auto out_z = [&](WallCase& k) {
+          return outs ? std::span<double>(k.ofz) : std::span<double>{};
+        };
+        WallCase ref = base;
+        const ContactStats rs = wall_forces(law, wall, ref.state(), ref.near, ref.shear(),
+                                            ref.forces(), dt, update, out_x(ref), out_z(ref));
+        INFO((spatial ? "quasi-2D" : "planar") << ", wall " << w << ", variant " << variant);
+        REQUIRE(rs.contacts > ref.near.size() / 4);
+        REQUIRE(rs.contacts < ref.near.size());
+        REQUIRE((rs.max_overlap_ratio == INFINITY) == bool(variant & 64));
+        auto check = [&](const char* name, auto pass) {
+          WallCase k = base;
+          const ContactStats st = pass(k);
+          INFO(name);
+          CHECK(k == ref);
+          CHECK(st.contacts == rs.contacts);
+          CHECK(std::memcmp(&st.max_overlap_ratio, &rs.max_overlap_ratio, 8) == 0);
+          ++checked;
+        };
+        auto arch = [&](auto a, const char* name) {
+          using Arch = decltype(a);
+          check(name, [&](WallCase& k) {
+            const std::size_t n = k.near.size(), full = n - n % (Arch::alignment() / 8);
+            WallBatchArgs args = wall_args(wall, k.state(), k.near, k.shear(), k.forces(), dt,
+                                           update, out_x(k), out_z(k));
+            args.count = full;
+            ContactStats st = WallKernel{}(Arch{}, law, args);
+            merge(st, wall_forces(law, wall, k.state(), std::span(k.near).subspan(full), k.shear(),
+                                  k.forces(), dt, update, out_x(k), out_z(k)));
+            return st;
+          });
+        };
+        arch(xsimd::sse2{}, "sse2");
+        if (avail.avx2) arch(xsimd::avx2{}, "avx2");
+        if (avail.avx512f) arch(xsimd::avx512f{}, "avx512f");
+        check("dispatched", [&](WallCase& k) {
+          return wall_forces_simd(law, wall, k.state(), k.near, k.shear(), k.forces(), dt, update,
+                                  out_x(k), out_z(k));
+        });
+      }
+  CHECK(checked >= 2 * 4 * 128 * 2);
 }
 
 TEST_CASE("SIMD integration equals the scalar kick and drift bit for bit", "[kernels][simd]") {
