@@ -292,9 +292,11 @@ void World::rebuild_neighbours() {
   // Dynamic: the bands near the free surface and above it hold few particles.
 #pragma omp parallel for schedule(dynamic) if (bands > 1 && p_.size() > chunk)
   for (std::int64_t b = 0; b < bands; ++b) {
-    band_keys_[std::size_t(b)].clear();
-    grid_.candidate_pairs(config_.skin, band_keys_[std::size_t(b)], b * band,
-                          std::min(rows, (b + 1) * band));
+    auto& keys = band_keys_[std::size_t(b)];
+    keys.clear();
+    const std::int64_t first = b * band, end = std::min(rows, (b + 1) * band);
+    config_.simd ? grid_.candidate_pairs_simd(config_.skin, keys, first, end)
+                 : grid_.candidate_pairs(config_.skin, keys, first, end);
   }
   sort_keys();
   pairs_.rebuild(keys_, index_of_id_, p_.spatial);

@@ -1,15 +1,17 @@
 # Hot loops only: contact law, force kernels, integration, cell grid. No I/O, no policy.
-# The SIMD kernels (pairs, walls, integration) are compiled once per instruction set, each
-# file with its own flags, and chosen at run time (kernels/pair_kernel_simd.hpp); no other file
-# needs those flags.
+# The SIMD kernels (pairs, walls, integration, the candidate search) are compiled once per
+# instruction set, each file with its own flags, and chosen at run time
+# (kernels/pair_kernel_simd.hpp); no other file needs those flags.
 add_library(silo_kernels STATIC contact_kernels.cpp integrate.cpp cell_grid.cpp
   pair_kernel_simd.cpp simd_avx512f.cpp simd_avx2.cpp simd_sse2.cpp simd_walls_avx512f.cpp
-  simd_walls_avx2.cpp simd_walls_sse2.cpp)
+  simd_walls_avx2.cpp simd_walls_sse2.cpp simd_cells_avx512f.cpp simd_cells_avx2.cpp
+  simd_cells_sse2.cpp)
 target_include_directories(silo_kernels PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 # xsimd is header-only in /usr/include (its CMake target drags in an xtl link that Debian does
 # not ship as a library), so no target is linked.
 # (GCC 12's _mm512_undefined_pd(), which xsimd's sqrt passes as the masked-off source, reads
 # itself uninitialised on purpose: 105 false -Wmaybe-uninitialized warnings, silenced here only.)
-set_source_files_properties(simd_avx512f.cpp simd_walls_avx512f.cpp PROPERTIES COMPILE_OPTIONS
-                            "-mavx512f;-Wno-maybe-uninitialized")
-set_source_files_properties(simd_avx2.cpp simd_walls_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2")
+set_source_files_properties(simd_avx512f.cpp simd_walls_avx512f.cpp simd_cells_avx512f.cpp
+                            PROPERTIES COMPILE_OPTIONS "-mavx512f;-Wno-maybe-uninitialized")
+set_source_files_properties(simd_avx2.cpp simd_walls_avx2.cpp simd_cells_avx2.cpp
+                            PROPERTIES COMPILE_OPTIONS "-mavx2")

@@ -1,5 +1,7 @@
 #include "cell_grid.hpp"
 
+#include "pair_kernel_simd.hpp"
+
 #include <algorithm>
 #include <cmath>
 
@@ -36,11 +38,58 @@ void CellGrid::build(std::span<const double> x, std::span<const double> z,
   for (std::size_t c = 0; c < ncells; ++c) start_[c + 1] += start_[c];
   std::vector<std::uint32_t> fill(start_.begin(), start_.end() - 1);
   for (std::size_t i = 0; i < n; ++i) order_[fill[cell_of_[i]]++] = std::uint32_t(i);
-  xs_.resize(n), zs_.resize(n), rs_.resize(n), ids_.resize(n);
+  // (A batch of padding for the SIMD search, which reads whole batches and masks the lanes
+  // past a run's end.)
+  xs_.resize(n + pad), zs_.resize(n + pad), rs_.resize(n + pad), ids_.resize(n + pad);
   for (std::size_t a = 0; a < n; ++a) {
     const std::uint32_t i = order_[a];
     xs_[a] = x[i], zs_[a] = z[i], rs_[a] = radius[i], ids_[a] = id[i];
   }
+  for (std::size_t a = n; a < n + pad; ++a) xs_[a] = zs_[a] = rs_[a] = 0.0, ids_[a] = 0;
+}
+
+// A cell's runs of the half shell (candidate_pairs()): the rest of its own cell with the next
+// one, [first, own_end), and three cells of the row above, [up_begin, up_end).
+struct CellGrid::Shell {
+  std::uint32_t first, last, own_end, up_begin, up_end;
+};
+CellGrid::Shell CellGrid::shell(std::int64_t cx, std::int64_t cz) const {
+  const std::size_t c = std::size_t(cz * nx_ + cx);
+  const bool right = cx + 1 < nx_, up = cz + 1 < nz_;
+  const std::size_t o = c + std::size_t(nx_); // the cell above
+  return {start_[c], start_[c + 1], start_[c + (right ? 2 : 1)],
+          up ? start_[o - (cx > 0 ? 1 : 0)] : 0, up ? start_[o + (right ? 2 : 1)] : 0};
+}
+
+CandidateArgs CellGrid::candidate_args(double skin, std::int64_t row_begin, std::int64_t row_end,
+                                       std::vector<std::uint32_t>& shells,
+                                       std::size_t& room) const {
+  shells.resize(5 * std::size_t(std::max<std::int64_t>(0, row_end - row_begin) * nx_));
+  std::size_t cells = 0;
+  room = 0;
+  for (std::int64_t cz = row_begin; cz < row_end; ++cz)
+    for (std::int64_t cx = 0; cx < nx_; ++cx) {
+      const Shell h = shell(cx, cz);
+      std::uint32_t* out = shells.data() + 5 * cells;
+      out[0] = h.first, out[1] = h.last, out[2] = h.own_end, out[3] = h.up_begin;
+      out[4] = h.up_end;
+      cells += h.first != h.last; // (an empty cell's entry is written over)
+      room += std::size_t(h.last - h.first) *
+              (std::size_t(h.own_end - h.first) + (h.up_end - h.up_begin));
+    }
+  shells.resize(5 * cells);
+  return {xs_.data(), zs_.data(), rs_.data(), ids_.data(), shells.data(), cells, skin, nullptr};
+}
+
+void CellGrid::candidate_pairs_simd(double skin, std::vector<std::uint64_t>& keys,
+                                    std::int64_t row_begin, std::int64_t row_end) const {
+  std::vector<std::uint32_t> shells; // (a band's cells: a few kB)
+  std::size_t room = 0;
+  CandidateArgs a = candidate_args(skin, row_begin, row_end, shells, room);
+  const std::size_t used = keys.size();
+  keys.resize(used + room + pad);
+  a.out = keys.data() + used;
+  keys.resize(used + candidates_simd(a));
 }
 
 void CellGrid::candidate_pairs(double skin, std::vector<std::uint64_t>& keys) const {
@@ -56,13 +105,7 @@ void CellGrid::candidate_pairs(double skin, std::vector<std::uint64_t>& keys,
   std::size_t used = keys.size();
   for (std::int64_t cz = row_begin; cz < row_end; ++cz) {
     for (std::int64_t cx = 0; cx < nx_; ++cx) {
-      const std::size_t c = std::size_t(cz * nx_ + cx);
-      const bool right = cx + 1 < nx_, up = cz + 1 < nz_;
-      const std::uint32_t own_end = start_[c + (right ? 2 : 1)];
-      const std::size_t o = c + std::size_t(nx_); // the cell above
-      const std::uint32_t up_begin = up ? start_[o - (cx > 0 ? 1 : 0)] : 0;
-      const std::uint32_t up_end = up ? start_[o + (right ? 2 : 1)] : 0;
-      const std::uint32_t first = start_[c], last = start_[c + 1];
+      const auto [first, last, own_end, up_begin, up_end] = shell(cx, cz);
       if (first == last) continue;
       const std::size_t most =
           std::size_t(last - first) * (std::size_t(own_end - first) + (up_end - up_begin));

@@ -8,6 +8,18 @@
 
 namespace silo {
 
+// The search of a band of cell rows as the SIMD kernel takes it (CandidateKernel,
+// kernels/pair_kernel_simd.hpp): the grid's arrays in cell order, each readable a batch (8
+// values) past its end.
+struct CandidateArgs {
+  const double *xs, *zs, *rs;
+  const std::uint32_t* ids;
+  const std::uint32_t* shells; // per cell with particles: its first, last, own_end, up_begin,
+  std::size_t cells;           // up_end (candidate_pairs()' runs), for cells of them
+  double skin;
+  std::uint64_t* out; // room for every key the runs can hold, and a batch beyond
+};
+
 class CellGrid {
 public:
   // Bins the particles (memory indices) into cells of side >= cell_size, and keeps their
@@ -25,6 +37,14 @@ public:
   // The same for the cells of rows [row_begin, row_end) only (threads split the rows).
   void candidate_pairs(double skin, std::vector<std::uint64_t>& keys, std::int64_t row_begin,
                        std::int64_t row_end) const;
+  // The same keys in the same order by the SIMD search, on the best instruction set
+  // (candidate_pairs_simd(), kernels/pair_kernel_simd.hpp).
+  void candidate_pairs_simd(double skin, std::vector<std::uint64_t>& keys, std::int64_t row_begin,
+                            std::int64_t row_end) const;
+  // The SIMD search's arguments for rows [row_begin, row_end) (out unset): shells receives the
+  // runs of their cells, room the most keys they can hold.
+  CandidateArgs candidate_args(double skin, std::int64_t row_begin, std::int64_t row_end,
+                               std::vector<std::uint32_t>& shells, std::size_t& room) const;
   std::int64_t rows() const { return nz_; }
 
   // Memory indices in cell order (within a cell, in memory order): a permutation that puts
@@ -32,12 +52,15 @@ public:
   std::span<const std::uint32_t> cell_order() const { return order_; }
 
 private:
+  static constexpr std::size_t pad = 8; // CandidateArgs' batch beyond the ends
+  struct Shell;
+  Shell shell(std::int64_t cx, std::int64_t cz) const;
   double x0_ = 0.0, z0_ = 0.0, inv_cell_ = 1.0;
   std::int64_t nx_ = 1, nz_ = 1;
   std::vector<std::uint32_t> start_; // nx*nz + 1 offsets into order_
   std::vector<std::uint32_t> order_;
   std::vector<std::uint32_t> cell_of_;
-  std::vector<double> xs_, zs_, rs_; // in cell order (order_)
+  std::vector<double> xs_, zs_, rs_; // in cell order (order_), and pad zeros
   std::vector<std::uint32_t> ids_;
 };
 

@@ -54,6 +54,11 @@ ContactStats pair_forces_simd(const ContactLaw& law, const ParticleState& p, Pai
   return stats;
 }
 
+std::size_t candidates_simd(const CandidateArgs& a) {
+  static auto kernel = xsimd::dispatch<Archs>(CandidateKernel{});
+  return kernel(a);
+}
+
 WallBatchArgs wall_args(const Wall& wall, const ParticleState& p,
                         std::span<const std::uint32_t> near, const ShearView& s,
                         const ParticleForces& f, double dt, bool update_shear,

@@ -10,6 +10,7 @@
 
 #include <xsimd/xsimd.hpp>
 
+#include "cell_grid.hpp"
 #include "contact_kernels.hpp"
 #include "integrate.hpp"
 
@@ -131,6 +132,10 @@ struct WallKernel {
   ContactStats operator()(Arch, const ContactLaw& law, const WallBatchArgs& a) const;
 };
 
+struct CandidateKernel {
+  template <class Arch> std::size_t operator()(Arch, const CandidateArgs& a) const;
+};
+
 struct PairKernel {
   template <class Arch>
   ContactStats operator()(Arch, const ContactLaw& law, const PairBatchArgs& a) const;
@@ -166,6 +171,17 @@ extern template ContactStats WallKernel::operator()<xsimd::avx2>(xsimd::avx2, co
                                                                  const WallBatchArgs&) const;
 extern template ContactStats WallKernel::operator()<xsimd::sse2>(xsimd::sse2, const ContactLaw&,
                                                                  const WallBatchArgs&) const;
+
+extern template std::size_t CandidateKernel::operator()<xsimd::avx512f>(xsimd::avx512f,
+                                                                        const CandidateArgs&) const;
+extern template std::size_t CandidateKernel::operator()<xsimd::avx2>(xsimd::avx2,
+                                                                     const CandidateArgs&) const;
+extern template std::size_t CandidateKernel::operator()<xsimd::sse2>(xsimd::sse2,
+                                                                     const CandidateArgs&) const;
+
+// CellGrid::candidate_pairs()' search on the best instruction set: the keys written at a.out in
+// the scalar search's order; their number.
+std::size_t candidates_simd(const CandidateArgs& a);
 
 // wall_forces() on the best instruction set, for every kind of wall (the last particles that do
 // not fill a batch by the scalar code; a face in the planar model, which has none, all of them).

@@ -151,6 +151,40 @@ inline void append_range(std::uint32_t* dst, std::uint32_t first, unsigned bits,
   append<W>(dst, index, bits, in);
 }
 
+// The keys pair_key(idi, ids[l]) of the lanes l that bits selects, appended at dst (which has
+// room for a whole batch beyond them): the lower id in the high half.
+template <std::size_t W>
+inline void append_keys(std::uint64_t* dst, std::uint32_t idi, const std::uint32_t* ids,
+                        unsigned bits) {
+#if defined(__AVX512F__)
+  if constexpr (W == 8) {
+    const __m256i a = _mm256_set1_epi32(int(idi)), b = _mm256_loadu_si256((const __m256i*)ids);
+    const __m512i lo = _mm512_cvtepu32_epi64(_mm256_min_epu32(a, b));
+    const __m512i hi = _mm512_cvtepu32_epi64(_mm256_max_epu32(a, b));
+    _mm512_storeu_si512(dst, _mm512_maskz_compress_epi64(
+                                 __mmask8(bits), _mm512_or_si512(_mm512_slli_epi64(lo, 32), hi)));
+    return;
+  }
+#endif
+#if defined(__AVX2__)
+  if constexpr (W == 4) {
+    const __m128i a = _mm_set1_epi32(int(idi)), b = _mm_loadu_si128((const __m128i*)ids);
+    const __m256i lo = _mm256_cvtepu32_epi64(_mm_min_epu32(a, b));
+    const __m256i hi = _mm256_cvtepu32_epi64(_mm_max_epu32(a, b));
+    const __m256i perm = _mm256_load_si256((const __m256i*)compress4.d[bits]);
+    _mm256_storeu_si256((__m256i*)dst, _mm256_permutevar8x32_epi32(
+                                           _mm256_or_si256(_mm256_slli_epi64(lo, 32), hi), perm));
+    return;
+  }
+#endif
+  std::size_t n = 0;
+  for (std::size_t l = 0; l < W; ++l) {
+    const std::uint32_t j = ids[l];
+    dst[n] = idi < j ? (std::uint64_t(idi) << 32) | j : (std::uint64_t(j) << 32) | idi;
+    n += bits >> l & 1u;
+  }
+}
+
 // The candidates in contact, gathered in list order: the pair's index in the list, its
 // particles, the centres' difference, the radii and the shear (the y fields when spatial).
 template <std::size_t N> struct Touching {
@@ -718,6 +752,39 @@ ContactStats FacesKernel::operator()(Arch, const ContactLaw& law, const FacesBat
   }
   join_deepest(stats, deepest);
   return stats;
+}
+
+template <class Arch> std::size_t CandidateKernel::operator()(Arch, const CandidateArgs& a) const {
+  using B = Batch<Arch>;
+  constexpr std::size_t W = B::size;
+  alignas(64) bool in[W];
+  const B skin(a.skin);
+  std::size_t used = 0;
+  for (std::size_t c = 0; c < a.cells; ++c) {
+    const std::uint32_t* h = a.shells + 5 * c;
+    const std::uint32_t first = h[0], last = h[1], own_end = h[2], up_begin = h[3], up_end = h[4];
+    for (std::uint32_t i = first; i < last; ++i) {
+      const B xi(a.xs[i]), zi(a.zs[i]), ri(a.rs[i]);
+      const std::uint32_t idi = a.ids[i];
+      // candidate() on a run's particles b0 .. b1, a batch at a time (the lanes past b1 left
+      // out: the arrays are readable a batch beyond their ends).
+      auto run = [&](std::uint32_t b0, std::uint32_t b1) {
+        for (std::uint32_t b = b0; b < b1; b += W) {
+          const B dx = xi - B::load_unaligned(a.xs + b), dz = zi - B::load_unaligned(a.zs + b);
+          const B cut = ri + B::load_unaligned(a.rs + b) + skin;
+          const auto near = dx * dx + dz * dz < cut * cut;
+          near.store_aligned(in);
+          unsigned bits = lane_bits(near, in);
+          if (b1 - b < W) bits &= (1u << (b1 - b)) - 1u;
+          append_keys<W>(a.out + used, idi, a.ids + b, bits);
+          used += std::size_t(__builtin_popcount(bits));
+        }
+      };
+      run(i + 1, own_end);
+      run(up_begin, up_end);
+    }
+  }
+  return used;
 }
 
 template <class Arch>

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "cell_grid.hpp"
+#include "pair_kernel_simd.hpp"
 
 using namespace silo;
 
@@ -93,4 +94,54 @@ TEST_CASE("the candidate search finds exactly the pairs within reach", "[kernels
         ++checked;
       }
   CHECK(checked == 24);
+}
+
+TEST_CASE("the SIMD candidate search gives the scalar search's keys in its order",
+          "[kernels][neighbour][simd]") {
+  const auto avail = xsimd::available_architectures();
+  int checked = 0;
+  for (const bool large_ids : {false, true})
+    for (const double poly : {0.0, 0.2})
+      for (const double skin : {0.0, 0.1, 0.4}) {
+        Cloud c = make_cloud(700, 30.0, 20.0, poly, 40 + checked);
+        if (large_ids) // half the ids past 2^31, so that the lanes' comparisons must be unsigned
+          for (std::size_t k = 1; k < c.id.size(); k += 2) c.id[k] |= 0x80000000u;
+        CellGrid grid;
+        grid.build(c.x, c.z, c.r, c.id, 2.0 * 0.5 * (1.0 + poly) + skin);
+        INFO("poly " << poly << ", skin " << skin << (large_ids ? ", large ids" : ""));
+        // Whole, and by bands of 3 rows (each band's keys after the others').
+        for (const std::int64_t band : {grid.rows(), std::int64_t(3)}) {
+          std::vector<std::uint64_t> want;
+          for (std::int64_t b = 0; b < grid.rows(); b += band)
+            grid.candidate_pairs(skin, want, b, std::min(grid.rows(), b + band));
+          REQUIRE(want.size() > 100);
+          auto check = [&](const char* name, auto search) {
+            std::vector<std::uint64_t> got;
+            for (std::int64_t b = 0; b < grid.rows(); b += band)
+              search(got, b, std::min(grid.rows(), b + band));
+            INFO(name << ", bands of " << band << " rows");
+            CHECK(got == want);
+            ++checked;
+          };
+          auto arch = [&](auto a, const char* name) {
+            check(name, [&](std::vector<std::uint64_t>& keys, std::int64_t b0, std::int64_t b1) {
+              std::vector<std::uint32_t> shells;
+              std::size_t room = 0;
+              CandidateArgs args = grid.candidate_args(skin, b0, b1, shells, room);
+              const std::size_t used = keys.size();
+              keys.resize(used + room + 8);
+              args.out = keys.data() + used;
+              keys.resize(used + CandidateKernel{}(decltype(a){}, args));
+            });
+          };
+          arch(xsimd::sse2{}, "sse2");
+          if (avail.avx2) arch(xsimd::avx2{}, "avx2");
+          if (avail.avx512f) arch(xsimd::avx512f{}, "avx512f");
+          check("dispatched",
+                [&](std::vector<std::uint64_t>& keys, std::int64_t b0, std::int64_t b1) {
+                  grid.candidate_pairs_simd(skin, keys, b0, b1);
+                });
+        }
+      }
+  CHECK(checked >= 2 * 2 * 3 * 2 * 2);
 }
