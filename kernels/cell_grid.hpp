@@ -14,8 +14,8 @@ namespace silo {
 struct CandidateArgs {
   const double *xs, *zs, *rs;
   const std::uint32_t* ids;
-  const std::uint32_t* shells; // per cell with particles: its first, last, own_end, up_begin,
-  std::size_t cells;           // up_end (candidate_pairs()' runs), for cells of them
+  const std::uint32_t* shells; // five per cell with particles (first, last, own_end, up_begin,
+  std::size_t cells;           // up_end: candidate_pairs()' runs), for this many cells
   double skin;
   std::uint64_t* out; // room for every key the runs can hold, and a batch beyond
 };

@@ -62,8 +62,8 @@ struct WallBatchArgs {
   bool update_shear;
 };
 
-// The arguments for wall against the particles near of p (count: all of them; a kernel call
-// needs a batch multiple).
+// The arguments for a wall against the particles of p listed in near (count: all of them; a
+// kernel call needs a batch multiple).
 WallBatchArgs wall_args(const Wall& wall, const ParticleState& p,
                         std::span<const std::uint32_t> near, const ShearView& s,
                         const ParticleForces& f, double dt, bool update_shear,
