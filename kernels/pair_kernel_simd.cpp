@@ -88,15 +88,15 @@ ContactStats wall_forces_simd(const ContactLaw& law, const Wall& wall, const Par
                               std::span<const std::uint32_t> near, const ShearView& s,
                               const ParticleForces& f, double dt, bool update_shear,
                               std::span<double> out_fx, std::span<double> out_fz) {
+  if (wall.kind == Wall::Kind::face && !p.spatial()) // (a face in the planar model: none has)
+    return wall_forces(law, wall, p, near, s, f, dt, update_shear, out_fx, out_fz);
   static auto kernel = xsimd::dispatch<Archs>(WallKernel{});
   const std::size_t full = near.size() - near.size() % simd_width();
   ContactStats stats;
-  if (full && (p.spatial() || wall.kind != Wall::Kind::face)) {
+  if (full) {
     WallBatchArgs a = wall_args(wall, p, near, s, f, dt, update_shear, out_fx, out_fz);
     a.count = full;
     stats = kernel(law, a);
-  } else {
-    stats = wall_forces(law, wall, p, near.first(full), s, f, dt, update_shear, out_fx, out_fz);
   }
   if (full < near.size())
     merge(stats,
