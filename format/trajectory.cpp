@@ -4,6 +4,7 @@
 #include <bit>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <unistd.h>
 #include <zstd.h>
 
@@ -529,7 +530,8 @@ struct TrajectoryReader::Impl {
     c.raw_bytes = r.get<std::uint64_t>();
     const std::uint64_t zn = r.get<std::uint64_t>();
     crc = r.get<std::uint32_t>();
-    c.stored_bytes = b.size() + zn;
+    // (A payload longer than the file cannot be whole; kept from wrapping the sum around.)
+    c.stored_bytes = zn > file_bytes ? std::numeric_limits<std::uint64_t>::max() : b.size() + zn;
     return true;
   }
 
@@ -544,7 +546,7 @@ struct TrajectoryReader::Impl {
       if (whole && tag == index_tag) break; // a footer we could not use
       if (whole && tag != chunk_tag)
         bad("chunk at byte " + std::to_string(off) + " is corrupt (bad tag)");
-      if (!whole || c.raw_bytes > max_raw_chunk || off + c.stored_bytes > file_bytes) {
+      if (!whole || c.raw_bytes > max_raw_chunk || c.stored_bytes > file_bytes - off) {
         std::uint64_t frames = 0;
         for (const auto& k : chunks)
           for (auto n : k.frames) frames += n;
@@ -583,7 +585,9 @@ struct TrajectoryReader::Impl {
       get_ranges(r, c, h.recordings.size());
       c.stored_bytes = r.get<std::uint64_t>();
       c.raw_bytes = r.get<std::uint64_t>();
-      if (c.offset < data_start || c.offset + c.stored_bytes > idx) return false;
+      if (c.offset < data_start || c.offset > idx || c.stored_bytes > idx - c.offset ||
+          c.stored_bytes < chunk_header_bytes())
+        return false;
     }
     data_end = idx;
     return true;
@@ -596,11 +600,12 @@ struct TrajectoryReader::Impl {
     std::uint32_t crc = 0, tag = 0;
     if (!chunk_header(c.offset, check, crc, tag) || tag != chunk_tag)
       throw TrajectoryError(where + " is corrupt (bad chunk header)");
-    if (check.stored_bytes != c.stored_bytes || check.raw_bytes > max_raw_chunk)
+    const std::size_t hb = chunk_header_bytes();
+    if (check.stored_bytes != c.stored_bytes || check.raw_bytes > max_raw_chunk ||
+        c.stored_bytes < hb)
       throw TrajectoryError(where + " is corrupt (its size disagrees with the index)");
     std::vector<unsigned char> b(c.stored_bytes);
     if (!read_at(c.offset, b.data(), b.size())) throw TrajectoryError(where + " is truncated");
-    const std::size_t hb = chunk_header_bytes();
     std::uint32_t got = crc32(b.data(), hb - 4);
     got = crc32(b.data() + hb, b.size() - hb, got);
     if (got != crc) throw TrajectoryError(where + ": checksum error (the data is damaged)");

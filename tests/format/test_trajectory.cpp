@@ -193,6 +193,47 @@ TEST_CASE("a corrupted byte anywhere gives a checksum or corruption error, never
   CHECK(errors > trials * 9 / 10);
 }
 
+TEST_CASE("a chunk size past the end of the file is corruption, not a read beyond its buffer",
+          "[format]") {
+  // What the fuzzer found: a chunk header's payload size near 2^64, whose sum with the header's
+  // size wrapped around to less than the header, and the footer's index agreeing with that sum
+  // (its checksum made again), so that the chunk's checksum ran past its buffer.
+  fs::create_directories(dir);
+  const auto p = dir / "wrap_src.bin", q = dir / "wrap.bin";
+  write_file(p, header(50), 40);
+  std::string bad = bytes(p);
+  std::uint64_t first = 0;
+  {
+    TrajectoryReader in(p.string());
+    REQUIRE(in.chunks().size() > 1);
+    first = in.chunks()[0].offset;
+  }
+  // A chunk header: tag, frame ranges (20 bytes and 16 per recording), raw size, payload size,
+  // checksum; an index entry: offset, frame ranges, stored size, raw size.
+  const std::size_t ranges = 20 + 16 * 2, header_bytes = 4 + ranges + 8 + 8 + 4;
+  auto put64 = [&](std::size_t at, std::uint64_t v) { std::memcpy(&bad[at], &v, 8); };
+  put64(first + 4 + ranges + 8, ~std::uint64_t(0));
+  std::uint64_t idx = 0;
+  std::memcpy(&idx, &bad[bad.size() - 16], 8);
+  put64(idx + 4 + 8 + 8 + ranges, header_bytes - 1); // the wrapped sum
+  const std::size_t crc_at = bad.size() - 16 - 4;
+  const std::uint32_t crc = crc32(&bad[idx], crc_at - idx);
+  std::memcpy(&bad[crc_at], &crc, 4);
+  write_bytes(q, bad);
+  bool stopped = false;
+  try {
+    TrajectoryReader in(q.string());
+    Frame f;
+    Event e;
+    while (in.next(f, e) != 0) {
+    }
+    stopped = !in.truncation().empty(); // the index refused, the scan ends at the chunk
+  } catch (const TrajectoryError& e) {
+    stopped = std::string(e.what()).find("chunk") != std::string::npos;
+  }
+  CHECK(stopped);
+}
+
 TEST_CASE("header failures each have their own message", "[format]") {
   fs::create_directories(dir);
   const auto p = dir / "hdr_src.bin", q = dir / "hdr.bin";
