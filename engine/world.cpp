@@ -101,10 +101,12 @@ double World::kinetic_energy() const {
 bool World::kinetic_energy_above(double limit, std::span<const std::uint32_t> some) const {
   // Energies are not negative, so the sum only grows: it can stop as soon as it is enough (in
   // a discharge the first particle below the outlet is).
-  const double enough = limit * (1.0 + 1e-9);
-  double part = 0.0;
-  for (const std::uint32_t i : some)
-    if ((part += particle_kinetic(i)) > enough && limit >= 0.0) return true;
+  if (limit >= 0.0) {
+    const double enough = limit * (1.0 + 1e-9);
+    double part = 0.0;
+    for (const std::uint32_t i : some)
+      if ((part += particle_kinetic(i)) > enough) return true;
+  }
   return !(kinetic_energy() <= limit);
 }
 

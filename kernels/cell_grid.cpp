@@ -52,6 +52,10 @@ void CellGrid::build(std::span<const double> x, std::span<const double> z,
 // one, [first, own_end), and three cells of the row above, [up_begin, up_end).
 struct CellGrid::Shell {
   std::uint32_t first, last, own_end, up_begin, up_end;
+  // The most keys the cell's particles can find in their runs.
+  std::size_t most() const {
+    return std::size_t(last - first) * (std::size_t(own_end - first) + (up_end - up_begin));
+  }
 };
 CellGrid::Shell CellGrid::shell(std::int64_t cx, std::int64_t cz) const {
   const std::size_t c = std::size_t(cz * nx_ + cx);
@@ -74,8 +78,7 @@ CandidateArgs CellGrid::candidate_args(double skin, std::int64_t row_begin, std:
       out[0] = h.first, out[1] = h.last, out[2] = h.own_end, out[3] = h.up_begin;
       out[4] = h.up_end;
       cells += h.first != h.last; // (an empty cell's entry is written over)
-      room += std::size_t(h.last - h.first) *
-              (std::size_t(h.own_end - h.first) + (h.up_end - h.up_begin));
+      room += h.most();
     }
   shells.resize(5 * cells);
   return {xs_.data(), zs_.data(), rs_.data(), ids_.data(), shells.data(), cells, skin, nullptr};
@@ -105,11 +108,10 @@ void CellGrid::candidate_pairs(double skin, std::vector<std::uint64_t>& keys,
   std::size_t used = keys.size();
   for (std::int64_t cz = row_begin; cz < row_end; ++cz) {
     for (std::int64_t cx = 0; cx < nx_; ++cx) {
-      const auto [first, last, own_end, up_begin, up_end] = shell(cx, cz);
+      const Shell h = shell(cx, cz);
+      const auto [first, last, own_end, up_begin, up_end] = h;
       if (first == last) continue;
-      const std::size_t most =
-          std::size_t(last - first) * (std::size_t(own_end - first) + (up_end - up_begin));
-      if (keys.size() < used + most) keys.resize(std::max(2 * keys.size(), used + most));
+      if (keys.size() < used + h.most()) keys.resize(std::max(2 * keys.size(), used + h.most()));
       std::uint64_t* out = keys.data();
       for (std::uint32_t a = first; a < last; ++a) {
         const double xi = xs_[a], zi = zs_[a], ri = rs_[a];
