@@ -7,8 +7,10 @@
 #include <cstring>
 #include <filesystem>
 #include <numbers>
+#include <optional>
 #include <sstream>
 #include <unistd.h>
+#include <utility>
 #ifdef _OPENMP
 #include <omp.h>
 #endif
@@ -929,34 +931,49 @@ RunResult SiloRun::run() {
   inserted_at(highest()); // a packing or checkpoint: as high as its highest particle
   checks_.start(world_);
   const std::string ckpt = (fs::path(s_.out_dir) / "checkpoint.bin").string();
-  while (st_.phase != done) {
+  // The loop of steps, as World::steps() runs it: before_step() and after() say whether a step
+  // follows; where the run ends otherwise, ended holds its exit code and message.
+  std::optional<std::pair<int, std::string>> ended;
+  auto before_step = [&] {
+    if (st_.phase == done) return false;
     const bool interrupted =
         (opt_.stop && opt_.stop->load()) ||
         (opt_.interrupt_at_step && world_.step_count() == opt_.interrupt_at_step);
     if (interrupted) {
-      if (!checked()) return finish(exit_numerical_failure, failure_);
-      save_state(ckpt);
-      return finish(exit_interrupted, "interrupted: checkpoint written to " + ckpt +
-                                          "; continue with silo_run --resume " + s_.out_dir);
+      if (!checked()) {
+        ended.emplace(exit_numerical_failure, failure_);
+      } else {
+        save_state(ckpt);
+        ended.emplace(exit_interrupted, "interrupted: checkpoint written to " + ckpt +
+                                            "; continue with silo_run --resume " + s_.out_dir);
+      }
+      return false;
     }
     if (s_.sort_every && world_.step_count() % s_.sort_every == 0) world_.sort_by_cells();
-    if (auto f = world_.step(); f.failed)
-      return finish(exit_numerical_failure, checks_.explain(f.what));
+    return true;
+  };
+  auto after = [&] {
     after_step();
-    if (!failure_.empty()) return finish(exit_numerical_failure, failure_);
+    if (!failure_.empty()) return ended.emplace(exit_numerical_failure, failure_), false;
     const bool checkpoint =
         opt_.checkpoint_every && world_.step_count() % opt_.checkpoint_every == 0;
     if ((checks_.due(world_) || checkpoint || st_.phase == done || st_.unresolved ||
          out_->full()) &&
         !checked())
-      return finish(exit_numerical_failure, failure_);
+      return ended.emplace(exit_numerical_failure, failure_), false;
     if (st_.unresolved) {
       enter(done);
-      return finish(exit_ok, "stopped: the clog could not be cleared after " +
+      ended.emplace(exit_ok, "stopped: the clog could not be cleared after " +
                                  std::to_string(q_.arch_max_layers) + " arch removals");
+      return false;
     }
     if (checkpoint) save_state(ckpt);
-  }
+    return before_step();
+  };
+  if (before_step())
+    if (auto f = world_.steps(after); f.failed)
+      return finish(exit_numerical_failure, checks_.explain(f.what));
+  if (ended) return finish(ended->first, std::move(ended->second));
   return finish(exit_ok, "");
 }
 

@@ -1,6 +1,9 @@
 #include "run.hpp"
 
 #include <chrono>
+#include <optional>
+#include <string>
+#include <utility>
 
 #include "recorder.hpp"
 #include "stability.hpp"
@@ -73,23 +76,37 @@ RunResult run_scene(const Scene& scene, const RunHooks& hooks) {
   checks.start(world);
   out.write(capture(world));
   out.release();
-  for (std::uint64_t k = 1; k <= scene.steps; ++k) {
+  // The loop of steps, as World::steps() runs it: before() and after() say whether step k
+  // follows; where the run ends otherwise, ended holds its exit code and message.
+  std::uint64_t k = 1;
+  std::optional<std::pair<int, std::string>> ended;
+  auto before = [&] {
+    if (k > scene.steps) return false;
     if (hooks.stop && hooks.stop->load()) {
       if (auto what = checks.check(world); !what.empty())
-        return finish(exit_numerical_failure, what);
-      return finish(exit_interrupted, "interrupted by a signal");
+        ended.emplace(exit_numerical_failure, what);
+      else
+        ended.emplace(exit_interrupted, "interrupted by a signal");
+      return false;
     }
     if (hooks.before_step) hooks.before_step(world);
     if (scene.sort_every && k % scene.sort_every == 0) world.sort_by_cells();
-    if (auto f = world.step(); f.failed)
-      return finish(exit_numerical_failure, checks.explain(f.what));
+    return true;
+  };
+  auto after = [&] {
     if (k % scene.every_steps == 0) out.write(capture(world));
     if (checks.due(world) || k == scene.steps || out.full()) {
       if (auto what = checks.check(world); !what.empty())
-        return finish(exit_numerical_failure, what);
+        return ended.emplace(exit_numerical_failure, what), false;
       out.release();
     }
-  }
+    ++k;
+    return before();
+  };
+  if (before())
+    if (auto f = world.steps(after); f.failed)
+      return finish(exit_numerical_failure, checks.explain(f.what));
+  if (ended) return finish(ended->first, std::move(ended->second));
   return finish(exit_ok, "");
 }
 

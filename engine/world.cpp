@@ -4,12 +4,14 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <stdexcept>
 
 #include "contact_kernels.hpp"
 #include "contact_test.hpp"
 #include "integrate.hpp"
 #include "pair_kernel_simd.hpp"
+#include "spin_barrier.hpp"
 #include "state_io.hpp"
 #include "wall_geometry.hpp"
 
@@ -549,29 +551,31 @@ void World::owned_forces(bool update_shear, bool watching) {
   // Called by every thread of a team (orphaned work-sharing; a thread may take several shares).
   // The team's end waits for every share: nothing follows in the team (the step's last kick is
   // owed to the next step's first pass, or to a reader: settle()).
-  const auto state = p_.state();
-  const auto forces = p_.forces();
   const std::size_t threads = shares_.size();
 #pragma omp for schedule(static, 1) nowait
-  for (std::size_t t = 0; t < threads; ++t) {
-    const double start = omp_get_wtime();
-    Share& sh = shares_[t];
-    zero_forces(sh.lo, sh.hi);
-    const Owned own = sh.owned();
-    const ContactStats ps =
-        config_.simd ? pair_forces_simd(config_.pair_law, state, sh.view(), forces, 0, sh.i.size(),
-                                        config_.dt, update_shear, own, sh.dense)
-                     : pair_forces(config_.pair_law, state, sh.view(), forces, config_.dt,
-                                   update_shear, own);
-    sh.dense = dense_pairs(ps.contacts, sh.i.size());
-    merge(range_stats_[t], ps);
-    range_walls(t, sh.lo, sh.hi, update_shear);
-    if (sh.hi > sh.lo) {
-      const double pace = (omp_get_wtime() - start) / double(sh.hi - sh.lo);
-      share_pace_[t] = share_pace_[t] > 0.0 ? 0.9 * share_pace_[t] + 0.1 * pace : pace;
-    }
-    if (watching) range_watch(t, sh.lo, sh.hi);
+  for (std::size_t t = 0; t < threads; ++t) share_forces(t, update_shear, watching);
+}
+
+void World::share_forces(std::size_t t, bool update_shear, bool watching) {
+  const auto state = p_.state();
+  const auto forces = p_.forces();
+  const double start = omp_get_wtime();
+  Share& sh = shares_[t];
+  zero_forces(sh.lo, sh.hi);
+  const Owned own = sh.owned();
+  const ContactStats ps =
+      config_.simd
+          ? pair_forces_simd(config_.pair_law, state, sh.view(), forces, 0, sh.i.size(), config_.dt,
+                             update_shear, own, sh.dense)
+          : pair_forces(config_.pair_law, state, sh.view(), forces, config_.dt, update_shear, own);
+  sh.dense = dense_pairs(ps.contacts, sh.i.size());
+  merge(range_stats_[t], ps);
+  range_walls(t, sh.lo, sh.hi, update_shear);
+  if (sh.hi > sh.lo) {
+    const double pace = (omp_get_wtime() - start) / double(sh.hi - sh.lo);
+    share_pace_[t] = share_pace_[t] > 0.0 ? 0.9 * share_pace_[t] + 0.1 * pace : pace;
   }
+  if (watching) range_watch(t, sh.lo, sh.hi);
 }
 
 StepFailure World::end_pass(bool watching) {
@@ -663,6 +667,23 @@ void World::advance(const ParticleState& s, const ParticleForces& f, std::size_t
   if (drift_too) drift(s.sub(b, e), config_.dt);
 }
 
+World::FirstPass World::first_pass() {
+  FirstPass fp{p_.state(), p_.forces(), anchors(), kick_owed_ ? 2u : 1u};
+  kick_owed_ = false;
+  return fp;
+}
+
+void World::drift_range(const FirstPass& fp, std::size_t b, std::size_t e, Scan& scanned) {
+  if (config_.simd) {
+    record(integrate_simd(fp.s.sub(b, e), fp.f.sub(b, e), config_.gravity, config_.dt, true,
+                          fp.at.sub(b, e), fp.kicks),
+           scanned);
+    return;
+  }
+  advance(fp.s, fp.f, b, e, true, fp.kicks);
+  scan(b, e, scanned);
+}
+
 StepFailure World::step() {
   // The last step's final kick where it is still owed (nothing read the state since), this
   // step's first kick and the drift, and the scan of the new positions that the forces begin
@@ -670,24 +691,10 @@ StepFailure World::step() {
   // A placement's list update reads the anchors only, so it goes first: after one that finds
   // no new pair the shares stand, and the step keeps its one parallel region.
   if (!placed_.empty() && !list_stale()) update_placed();
-  const auto s = p_.state();
-  const auto f = p_.forces();
   Scan scanned;
-  const Anchors at = anchors();
-  const unsigned kicks = kick_owed_ ? 2 : 1;
-  kick_owed_ = false;
-  auto drift_range = [&](std::size_t b, std::size_t e) {
-    if (config_.simd) {
-      record(integrate_simd(s.sub(b, e), f.sub(b, e), config_.gravity, config_.dt, true,
-                            at.sub(b, e), kicks),
-             scanned);
-      return;
-    }
-    advance(s, f, b, e, true, kicks);
-    scan(b, e, scanned);
-  };
+  const FirstPass fp = first_pass();
   const std::size_t threads = pass_threads();
-  if (threads > 1 && shares_fit(threads) && placed_.empty() && !list_stale()) {
+  if (team_step(threads)) {
     // The whole step in one parallel region, each thread on its own particles throughout,
     // unless the scan calls for a rebuild (or fails): then the forces as below.
     const bool watching = begin_pass(threads, true);
@@ -695,7 +702,8 @@ StepFailure World::step() {
 #pragma omp parallel num_threads(threads)
     {
 #pragma omp for schedule(static, 1)
-      for (std::size_t t = 0; t < threads; ++t) drift_range(shares_[t].lo, shares_[t].hi);
+      for (std::size_t t = 0; t < threads; ++t)
+        drift_range(fp, shares_[t].lo, shares_[t].hi, scanned);
       // After the loop's barrier every thread reads the same scan, and decides alike.
       if (go()) owned_forces(true, watching);
     }
@@ -708,11 +716,91 @@ StepFailure World::step() {
     }
     return compute_forces(true, &scanned, true);
   }
-  for_ranges(p_.size(), drift_range);
+  for_ranges(p_.size(), [&](std::size_t b, std::size_t e) { drift_range(fp, b, e, scanned); });
   ++step_;
   ++version_;
   // The step's last kick is owed from here (a failed step is never written, kicked or not).
   return compute_forces(true, &scanned, true);
+}
+
+StepFailure World::steps(const std::function<bool()>& between) {
+  for (;;) {
+    const std::size_t threads = pass_threads();
+    if (!team_step(threads)) {
+      if (auto f = step(); f.failed) return f;
+      if (!between()) return {};
+      continue;
+    }
+    // Ordinary steps in one region, as step() runs one: each thread on its own shares (its
+    // particles) throughout, with a barrier after the first pass and one after the forces;
+    // then the calling thread ends the step, runs between() and sets up the next, and a third
+    // barrier lets the team go on, or leave where a step is not ordinary.
+    enum class Next { step, leave, forces, failed, stop };
+    Next next = Next::step;
+    Scan scanned;
+    FirstPass fp = first_pass();
+    bool watching = begin_pass(threads, true);
+    StepFailure failure;
+    std::exception_ptr error;
+    SpinBarrier barrier;
+#pragma omp parallel num_threads(threads)
+    {
+      const std::size_t t = std::size_t(omp_get_thread_num()),
+                        nt = std::size_t(omp_get_num_threads());
+#pragma omp single
+      barrier.reset(unsigned(nt)); // (the single's barrier: before any thread waits on it)
+      for (;;) {
+        for (std::size_t s = t; s < threads; s += nt)
+          drift_range(fp, shares_[s].lo, shares_[s].hi, scanned);
+        barrier.wait();
+        const bool go = !scanned.bad.load() && !scanned.moved.load(); // alike for every thread
+        if (go)
+          for (std::size_t s = t; s < threads; s += nt) share_forces(s, true, watching);
+        barrier.wait();
+        if (t == 0) {
+          ++step_;
+          ++version_;
+          if (!go) {
+            next = Next::forces; // a rebuild is due, or the scan failed: the forces after
+          } else {
+            shares_ahead_ = true;
+            kick_owed_ = true;
+            failure = end_pass(watching);
+            bool more = false;
+            if (!failure.failed) try {
+                more = between();
+              } catch (...) {
+                error = std::current_exception();
+              }
+            next = failure.failed       ? Next::failed
+                   : !more              ? Next::stop
+                   : team_step(threads) ? Next::step
+                                        : Next::leave;
+            if (next == Next::step) {
+              scanned.bad.store(false), scanned.moved.store(false);
+              fp = first_pass();
+              watching = begin_pass(threads, true);
+            }
+          }
+        }
+        barrier.wait();
+        if (next != Next::step) break;
+      }
+    }
+    if (error) std::rethrow_exception(error);
+    switch (next) {
+    case Next::failed:
+      return failure;
+    case Next::stop:
+      return {};
+    case Next::forces:
+      if (auto f = compute_forces(true, &scanned, true); f.failed) return f;
+      if (!between()) return {};
+      break;
+    default:
+      break;
+    }
+  }
 }
 
 void World::permute(std::span<const std::uint32_t> order) {

@@ -3,6 +3,7 @@
 // Policy (what to run, when to record) lives in the caller; the arithmetic lives in kernels/.
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <string>
 #include <string_view>
@@ -65,6 +66,14 @@ public:
 
   // One kick-drift-kick step with a force evaluation at the new positions.
   StepFailure step();
+  // Steps until between() returns false: a step, then between(), which may do whatever a
+  // caller may do between two step()s, and so on. The same bits as that loop of step()s; on
+  // several threads the ordinary steps (neither a rebuild nor a placement due) run in one
+  // parallel region, between() on the calling thread while the others wait, instead of a
+  // region each (docs/speed.md). An exception from between() leaves the region and goes on
+  // to the caller. Returns the failure of the step that failed, if one did (between() is not
+  // called after it).
+  StepFailure steps(const std::function<bool()>& between);
 
   // Adds a particle at rest in its history (no contacts yet). Returns its memory index.
   // Positions, velocities and spins are 3-vectors for both models: the planar model keeps
@@ -207,6 +216,21 @@ private:
   // are listed in its pass, and the step's last kick is owed from there (settle()).
   StepFailure compute_forces(bool update_shear, const Scan* scanned = nullptr,
                              bool step_end = false);
+  // A step's first pass: the last step's final kick where it is still owed, this step's kick
+  // and the drift, and the scan of the new positions (drift(), on any split of the particles).
+  struct FirstPass {
+    ParticleState s;
+    ParticleForces f;
+    Anchors at;
+    unsigned kicks = 1;
+  };
+  FirstPass first_pass(); // (the owed kick goes with it: kick_owed_ is false after)
+  void drift_range(const FirstPass& fp, std::size_t b, std::size_t e, Scan& scanned);
+  // Whether a step on threads threads runs as one parallel region from its first pass to its
+  // forces: the shares stand, and neither a rebuild nor a placement's update is due.
+  bool team_step(std::size_t threads) const {
+    return threads > 1 && shares_fit(threads) && placed_.empty() && !list_stale();
+  }
 
   Particles p_;
   std::vector<Wall> walls_;
@@ -262,6 +286,7 @@ private:
   void range_walls(std::size_t t, std::size_t b, std::size_t e, bool update_shear);
   void range_watch(std::size_t t, std::size_t b, std::size_t e);
   void owned_forces(bool update_shear, bool watching);
+  void share_forces(std::size_t t, bool update_shear, bool watching); // share t's part of it
   StepFailure end_pass(bool watching);
   // Particles placed since the list was built (stable ids): their pairs and wall lists are
   // updated before the next force evaluation instead of a full rebuild (update_placed()).

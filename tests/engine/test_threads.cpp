@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstring>
 #include <random>
+#include <stdexcept>
 #include <vector>
 #ifdef _OPENMP
 #include <omp.h>
@@ -88,33 +89,68 @@ void use_threads(int threads) {
 #endif
 }
 
+// Steps 0 .. n - 1, each with before(s) ahead of it and after(s) behind it: a loop of step()s,
+// or (through_steps) World::steps() with both in its between().
+template <class Before, class After>
+void run_steps(World& w, int n, bool through_steps, Before before, After after) {
+  if (!through_steps) {
+    for (int s = 0; s < n; ++s) {
+      before(s);
+      const StepFailure f = w.step();
+      INFO(f.what);
+      REQUIRE_FALSE(f.failed);
+      after(s);
+    }
+    return;
+  }
+  int s = 0;
+  before(0);
+  const StepFailure f = w.steps([&] {
+    after(s);
+    if (++s == n) return false;
+    before(s);
+    return true;
+  });
+  INFO(f.what);
+  REQUIRE_FALSE(f.failed);
+  REQUIRE(s == n);
+}
+
 // read_each_step: the state read after every step (World::particles(), which makes the step's
 // last kick there), instead of that kick going with the next step's first pass.
+// through_steps: stepped by World::steps() (run_steps()).
 std::vector<double> state_after(int threads, bool simd, bool spatial = false,
-                                Order order = Order::automatic, bool read_each_step = false) {
+                                Order order = Order::automatic, bool read_each_step = false,
+                                bool through_steps = false) {
   use_threads(threads);
   World w = bed(simd, spatial, 20000, order);
   REQUIRE_FALSE(w.setup_forces().failed);
-  for (int s = 0; s < 300; ++s) {
-    if (s == 150) w.sort_by_cells();
-    REQUIRE_FALSE(w.step().failed);
-    if (read_each_step) (void)w.particles();
-  }
+  run_steps(
+      w, 300, through_steps,
+      [&](int s) {
+        if (s == 150) w.sort_by_cells();
+      },
+      [&](int) {
+        if (read_each_step) (void)w.particles();
+      });
   return bits(w, spatial);
 }
 
 // A bed from which particles are taken and placed above it every 10 steps (as re-insertions
 // are), some just above the highest particle, falling onto it; rebuild: a full rebuild after
 // every placement, instead of the list's update. sizes: the candidate list's size after each
-// step.
+// step. through_steps: stepped by World::steps() (run_steps()).
 std::vector<double> placed_after(int threads, bool rebuild, bool spatial,
                                  std::vector<std::size_t>* sizes = nullptr,
-                                 Order order = Order::automatic, int* kept = nullptr) {
+                                 Order order = Order::automatic, int* kept = nullptr,
+                                 bool through_steps = false) {
   use_threads(threads);
   const double d = 1e-3;
   World w = bed(true, spatial, 3000, order);
   REQUIRE_FALSE(w.setup_forces().failed);
-  for (int s = 0; s < 300; ++s) {
+  bool far = false;
+  std::size_t before = 0; // the list's size right after a far placement
+  auto place = [&](int s) {
     if (s % 10 == 0 && s < 250) {
       for (std::uint32_t k = 0; k < 3; ++k) {
         const auto& p = w.particles();
@@ -148,8 +184,8 @@ std::vector<double> placed_after(int threads, bool rebuild, bool spatial,
       if (s == 120) w.sort_by_cells();
       if (rebuild) w.force_rebuild();
     }
-    const bool far = s % 10 == 5 && s < 250;
-    std::size_t before = 0; // the list's size right after a far placement
+    far = s % 10 == 5 && s < 250;
+    before = 0;
     if (far) {
       // One more, at rest and 2 d clear of every centre above the bed: no partner within reach
       // (the update keeps the list, its old pairs apart until the next rebuild).
@@ -170,12 +206,11 @@ std::vector<double> placed_after(int threads, bool rebuild, bool spatial,
       if (rebuild) w.force_rebuild();
       before = w.pairs().size();
     }
-    const StepFailure f = w.step();
-    INFO(f.what);
-    REQUIRE_FALSE(f.failed);
+  };
+  run_steps(w, 300, through_steps, place, [&](int) {
     if (sizes) sizes->push_back(w.pairs().size());
     if (kept && far) *kept += w.pairs().size() == before;
-  }
+  });
   return bits(w, spatial);
 }
 
@@ -282,6 +317,81 @@ TEST_CASE("placed particles: the list's update gives the bits of a full rebuild,
       INFO(threads << " threads, memory order");
       CHECK(std::memcmp(full.data(), many.data(), full.size() * sizeof(double)) == 0);
     }
+  }
+#ifdef _OPENMP
+  omp_set_num_threads(omp_get_num_procs());
+#endif
+}
+
+TEST_CASE("World::steps() gives the bits of a loop of step()s, on 1-3 threads",
+          "[engine][threads]") {
+  // Its ordinary steps run in one parallel region, with between() on the calling thread: the
+  // beds above with their sort, reads, placements and the rebuilds these bring, in between().
+  for (const bool spatial : {false, true}) {
+    INFO((spatial ? "quasi-2D" : "planar"));
+    const auto plain = state_after(1, true, spatial);
+    const auto placed = placed_after(1, false, spatial);
+    for (const int threads : {1, 2, 3}) {
+      INFO(threads << " threads");
+      const auto one = state_after(threads, true, spatial, Order::automatic, threads == 2, true);
+      CHECK(std::memcmp(plain.data(), one.data(), plain.size() * sizeof(double)) == 0);
+      std::vector<std::size_t> sizes, sizes_steps;
+      (void)placed_after(threads, false, spatial, &sizes);
+      const auto many =
+          placed_after(threads, false, spatial, &sizes_steps, Order::automatic, nullptr, true);
+      CHECK(std::memcmp(placed.data(), many.data(), placed.size() * sizeof(double)) == 0);
+      CHECK(sizes == sizes_steps); // the same list after every step
+    }
+  }
+#ifdef _OPENMP
+  omp_set_num_threads(omp_get_num_procs());
+#endif
+}
+
+TEST_CASE("World::steps() ends with an exception from between() or a failed step, as a loop "
+          "of step()s would",
+          "[engine][threads]") {
+  const double d = 1e-3;
+  for (const int threads : {1, 2, 3}) {
+    INFO(threads << " threads");
+    use_threads(threads);
+    World a = bed(true, false, 3000), b = bed(true, false, 3000);
+    REQUIRE_FALSE(a.setup_forces().failed);
+    REQUIRE_FALSE(b.setup_forces().failed);
+    // An exception in between() after the 7th step reaches the caller; the steps go on from
+    // there, to the bits of 40 plain steps.
+    int calls = 0;
+    CHECK_THROWS_WITH(a.steps([&]() -> bool {
+      if (++calls == 7) throw std::runtime_error("between");
+      return true;
+    }),
+                      "between");
+    CHECK(a.step_count() == 7);
+    REQUIRE_FALSE(a.steps([&] { return a.step_count() < 40; }).failed);
+    for (int s = 0; s < 40; ++s) REQUIRE_FALSE(b.step().failed);
+    REQUIRE(a.step_count() == 40);
+    const auto ba = bits(a, false), bb = bits(b, false);
+    CHECK(std::memcmp(ba.data(), bb.data(), ba.size() * sizeof(double)) == 0);
+    // A particle thrown down at the bed from 40 d above it at 100 m/s (a diameter a step):
+    // every step rebuilds the list, and one fails on its overlap; steps() returns that
+    // failure, at the step where the loop of step()s fails, without calling between() after.
+    double top = 0.0;
+    for (const double z : a.heights()) top = std::max(top, z);
+    for (World* w : {&a, &b})
+      w->place(w->index_of(11), {30 * d, 0.0, top + 40 * d}, {0.0, 0.0, -100.0}, {});
+    StepFailure fb;
+    while (!(fb = b.step()).failed) REQUIRE(b.step_count() < 200);
+    std::uint64_t last_between = 0;
+    const StepFailure fa = a.steps([&] {
+      last_between = a.step_count();
+      return true;
+    });
+    CHECK(fa.failed);
+    CHECK(fa.what == fb.what);
+    CHECK(a.step_count() == b.step_count());
+    CHECK(last_between + 1 == a.step_count());
+    CHECK(fa.what.find("overlap of") == 0);
+    CHECK(a.step_count() > 70); // after some 40 steps of falling, each with a rebuild
   }
 #ifdef _OPENMP
   omp_set_num_threads(omp_get_num_procs());

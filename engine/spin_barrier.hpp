@@ -1,0 +1,46 @@
+#pragma once
+// A barrier for the threads of one team that waits on a shared counter: libgomp's barrier took
+// 1.35 us on two threads of the 2-core machine of docs/speed.md, this one 0.2 us (a step of
+// the 5000-particle silo is about 55 us on two threads). A waiter spins for a while, then
+// yields its core, so that more threads than cores still make progress. Every write made
+// before wait() by any thread is visible after it to all (release and acquire on the counter
+// and on the generation).
+#include <atomic>
+#include <thread>
+
+namespace silo {
+
+class SpinBarrier {
+public:
+  // For a team of threads threads; reset() only while no thread waits.
+  explicit SpinBarrier(unsigned threads = 1) : threads_(threads) {}
+  void reset(unsigned threads) { threads_ = threads; }
+
+  void wait() {
+    const unsigned gen = gen_.load(std::memory_order_acquire); // cannot move before we arrive
+    if (arrived_.fetch_add(1, std::memory_order_acq_rel) + 1 == threads_) {
+      arrived_.store(0, std::memory_order_relaxed);
+      gen_.store(gen + 1, std::memory_order_release);
+      return;
+    }
+    for (unsigned spins = 0; gen_.load(std::memory_order_acquire) == gen; ++spins) {
+      if (spins < spin_limit)
+        pause();
+      else
+        std::this_thread::yield();
+    }
+  }
+
+private:
+  static constexpr unsigned spin_limit = 4096; // about 0.1 ms of pauses, then yields
+  static void pause() {
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#endif
+  }
+  alignas(64) std::atomic<unsigned> arrived_{0};
+  alignas(64) std::atomic<unsigned> gen_{0};
+  unsigned threads_;
+};
+
+} // namespace silo
