@@ -154,9 +154,17 @@ double World::particle_gravitational(std::size_t i) const {
 
 double World::elastic_energy(std::size_t only) const {
   auto& self = const_cast<World&>(*this); // the views are mutable; nothing is written
-  sync_pairs();
   const auto state = self.p_.state();
-  double e = pair_elastic_energy(config_.pair_law, state, self.pairs_.view(), only);
+  // One particle's pairs from the share that owns it, where the shares are ahead of the list:
+  // it holds all of them, with their present shear, in the list's order (order_pairs() keeps
+  // each particle's), so the same sum, without bringing the whole list up to date first.
+  Share* owner = nullptr;
+  if (only < p_.size() && shares_ahead_)
+    for (Share& s : self.shares_)
+      if (s.owned().has(std::uint32_t(only))) owner = &s;
+  if (!owner) sync_pairs();
+  double e = pair_elastic_energy(config_.pair_law, state,
+                                 owner ? owner->view() : self.pairs_.view(), only);
   for (std::size_t w = 0; w < walls_.size(); ++w)
     e += wall_elastic_energy(config_.wall_law, walls_[w], state, self.wall_shear(w), only);
   return e;

@@ -77,6 +77,7 @@ std::vector<double> bits(const World& w, bool spatial) {
     if (spatial)
       for (const auto* v : {&p.y, &p.vy, &p.wx, &p.wz, &p.fy, &p.tx, &p.tz}) out.push_back((*v)[k]);
   }
+  out.push_back(w.external_work()); // the placements' energies (their contacts' springs)
   out.push_back(double(w.contacts()));
   return out;
 }
@@ -244,7 +245,7 @@ TEST_CASE("quasi-2D: 1, 2 and 3 threads and the scalar kernel give the same bits
   CHECK(std::memcmp(one.data(), scalar.data(), one.size() * sizeof(double)) == 0);
   // The out-of-plane state really moved: forces across the box and in-plane spin torques.
   double fy = 0, tx = 0;
-  for (std::size_t k = 0; k + 1 < one.size(); k += 15)
+  for (std::size_t k = 0; k + 15 <= one.size(); k += 15)
     fy = std::max(fy, std::fabs(one[k + 12])), tx = std::max(tx, std::fabs(one[k + 13]));
   CHECK(fy > 0.0);
   CHECK(tx > 0.0);
