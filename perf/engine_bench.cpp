@@ -179,16 +179,24 @@ int main(int argc, char** argv) {
       const std::uint64_t warm = 200;
       for (std::uint64_t k = 0; k < warm; ++k) w.step();
       const std::uint64_t steps = std::max<std::uint64_t>(20, std::uint64_t(budget / double(n)));
-      const double t0 = now();
-      for (std::uint64_t k = 0; k < steps; ++k) {
+      // Through World::steps(), as silo_run steps (its ordinary steps in one parallel region).
+      std::uint64_t k = 0;
+      auto before = [&] {
         if (k % 1000 == 999) w.sort_by_cells();
         if (rebuild_every && k % rebuild_every == rebuild_every - 1) w.force_rebuild();
-        if (w.step().failed) {
-          std::printf("numerical failure at n = %zu\n", n);
-          return 1;
-        }
-      }
+      };
+      const double t0 = now();
+      before();
+      const StepFailure f = w.steps([&] {
+        if (++k == steps) return false;
+        before();
+        return true;
+      });
       const double s = now() - t0;
+      if (f.failed) {
+        std::printf("numerical failure at n = %zu\n", n);
+        return 1;
+      }
       std::printf("| %zu | %s | %llu | %.2f | %.3g | %.1f |\n", n,
                   simd ? simd_arch().c_str() : "scalar", (unsigned long long)steps,
                   double(w.contacts()) / double(n), double(n) * double(steps) / s,
