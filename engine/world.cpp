@@ -85,16 +85,17 @@ double World::kinetic_energy() const {
   constexpr std::size_t block = 256;
   const std::size_t n = p_.size(), blocks = (n + block - 1) / block;
   block_sums_.assign(blocks, 0.0);
-#pragma omp parallel for schedule(static) if (n > chunk)
-  for (std::size_t b = 0; b < blocks; ++b) {
-    const std::size_t first = b * block, last = std::min(n, first + block);
-    double e = 0.0;
-    if (p_.spatial)
-      for (std::size_t i = first; i < last; ++i) e += kinetic_t<true>(p_, i);
-    else
-      for (std::size_t i = first; i < last; ++i) e += kinetic_t<false>(p_, i);
-    block_sums_[b] = e;
-  }
+  split(blocks, n > chunk, [&](std::size_t, std::size_t b0, std::size_t b1) {
+    for (std::size_t b = b0; b < b1; ++b) {
+      const std::size_t first = b * block, last = std::min(n, first + block);
+      double e = 0.0;
+      if (p_.spatial)
+        for (std::size_t i = first; i < last; ++i) e += kinetic_t<true>(p_, i);
+      else
+        for (std::size_t i = first; i < last; ++i) e += kinetic_t<false>(p_, i);
+      block_sums_[b] = e;
+    }
+  });
   double e = 0.0;
   for (double s : block_sums_) e += s;
   return e;
@@ -469,16 +470,17 @@ void World::sync_pairs() const {
   // in both).
   const auto v = const_cast<ContactList&>(pairs_).view();
   const bool spatial = p_.spatial;
-#pragma omp parallel for schedule(static, 1) num_threads(shares_.size())
-  for (std::size_t t = 0; t < shares_.size(); ++t) {
-    const Share& s = shares_[t];
-    const Owned own{s.lo, s.hi};
-    for (std::size_t k = 0; k < s.i.size(); ++k) {
-      if (!own.has(s.i[k])) continue;
-      v.sx[s.at[k]] = s.sx[k], v.sz[s.at[k]] = s.sz[k];
-      if (spatial) v.sy[s.at[k]] = s.sy[k];
+  split(shares_.size(), shares_.size() > 1, [&](std::size_t, std::size_t b, std::size_t e) {
+    for (std::size_t t = b; t < e; ++t) {
+      const Share& s = shares_[t];
+      const Owned own{s.lo, s.hi};
+      for (std::size_t k = 0; k < s.i.size(); ++k) {
+        if (!own.has(s.i[k])) continue;
+        v.sx[s.at[k]] = s.sx[k], v.sz[s.at[k]] = s.sz[k];
+        if (spatial) v.sy[s.at[k]] = s.sy[k];
+      }
     }
-  }
+  });
   shares_ahead_ = false;
 }
 
@@ -741,22 +743,24 @@ StepFailure World::steps(const std::function<bool()>& between) {
     }
     // Ordinary steps in one region, as step() runs one: each thread on its own shares (its
     // particles) throughout, with a barrier after the first pass and one after the forces;
-    // then the calling thread ends the step, runs between() and sets up the next, and a third
-    // barrier lets the team go on, or leave where a step is not ordinary.
+    // then the calling thread ends the step, runs between() (whose parallel loops the others
+    // run with it: Team) and sets up the next, and its release lets the team go on, or leave
+    // where a step is not ordinary.
     enum class Next { step, leave, forces, failed, stop };
     Next next = Next::step;
+    Team team;
     Scan scanned;
     FirstPass fp = first_pass();
     bool watching = begin_pass(threads, true);
     StepFailure failure;
     std::exception_ptr error;
-    SpinBarrier barrier;
+    SpinBarrier& barrier = team.barrier;
 #pragma omp parallel num_threads(threads)
     {
       const std::size_t t = std::size_t(omp_get_thread_num()),
                         nt = std::size_t(omp_get_num_threads());
 #pragma omp single
-      barrier.reset(unsigned(nt)); // (the single's barrier: before any thread waits on it)
+      barrier.reset(unsigned(nt)), team.threads = nt; // (the single's barrier: before any wait)
       for (;;) {
         for (std::size_t s = t; s < threads; s += nt)
           drift_range(fp, shares_[s].lo, shares_[s].hi, scanned);
@@ -775,11 +779,13 @@ StepFailure World::steps(const std::function<bool()>& between) {
             kick_owed_ = true;
             failure = end_pass(watching);
             bool more = false;
+            team_ = &team; // between()'s loops run on the team
             if (!failure.failed) try {
                 more = between();
               } catch (...) {
                 error = std::current_exception();
               }
+            team_ = nullptr;
             next = failure.failed       ? Next::failed
                    : !more              ? Next::stop
                    : team_step(threads) ? Next::step
@@ -790,8 +796,10 @@ StepFailure World::steps(const std::function<bool()>& between) {
               watching = begin_pass(threads, true);
             }
           }
+          team.release();
+        } else {
+          team.serve(t); // between()'s loops, until the step's end is decided
         }
-        barrier.wait();
         if (next != Next::step) break;
       }
     }

@@ -3,6 +3,7 @@
 // Policy (what to run, when to record) lives in the caller; the arithmetic lives in kernels/.
 #include <atomic>
 #include <cstdint>
+#include <exception>
 #include <functional>
 #include <limits>
 #include <string>
@@ -18,6 +19,7 @@
 #include "integrate.hpp"
 #include "material.hpp"
 #include "particles.hpp"
+#include "spin_barrier.hpp"
 #include "stability.hpp"
 
 namespace silo {
@@ -172,9 +174,17 @@ private:
     for_ranges_indexed(n, [&](std::size_t, std::size_t b, std::size_t e) { f(b, e); });
   }
   // The same, f(range, begin, end) with the range's index (below range_count()).
-  template <class F> void for_ranges_indexed(std::size_t n, F f) const {
+  template <class F> void for_ranges_indexed(std::size_t n, F f) const { split(n, n > chunk, f); }
+  // The same where parallel, else f(0, 0, n). Inside steps()' between(), the team that waits
+  // there runs it (Team); inside another parallel region, one range (a nested region would
+  // run on one thread anyway, and libgomp takes 2.7 us to start one).
+  template <class F> void split(std::size_t n, bool parallel, F f) const {
 #ifdef _OPENMP
-    if (n > chunk) {
+    if (parallel && team_ && !team_->busy && omp_get_thread_num() == 0) {
+      team_->run([&](std::size_t t, std::size_t nt) { f(t, n * t / nt, n * (t + 1) / nt); });
+      return;
+    }
+    if (parallel && !omp_in_parallel()) {
 #pragma omp parallel
       {
         const std::size_t t = std::size_t(omp_get_thread_num()),
@@ -186,6 +196,47 @@ private:
 #endif
     f(0, 0, n);
   }
+  // The team of steps() while its calling thread runs between(): the other threads wait there
+  // for the loops that between() splits, and run their ranges of them (run()), until
+  // release().
+  struct Team {
+    SpinBarrier barrier;
+    std::size_t threads = 1;
+    bool busy = false; // a loop is running (a loop within it runs as one range)
+    void (*call)(const void*, std::size_t, std::size_t) = nullptr; // null: released
+    const void* job = nullptr;
+    // The calling thread: g(t, threads) on every thread t of the team.
+    template <class G> void run(const G& g) {
+      busy = true;
+      call = [](const void* o, std::size_t t, std::size_t nt) {
+        (*static_cast<const G*>(o))(t, nt);
+      };
+      job = &g;
+      barrier.wait(); // the others start
+      std::exception_ptr error;
+      try {
+        g(0, threads);
+      } catch (...) {
+        error = std::current_exception();
+      }
+      barrier.wait(); // and are done
+      busy = false;
+      if (error) std::rethrow_exception(error);
+    }
+    void release() { // the calling thread: between() is over
+      call = nullptr;
+      barrier.wait();
+    }
+    void serve(std::size_t t) { // the others: run the loops until released
+      for (;;) {
+        barrier.wait();
+        if (!call) return;
+        call(job, t, threads);
+        barrier.wait();
+      }
+    }
+  };
+  mutable Team* team_ = nullptr; // while steps()' between() runs
   static std::size_t range_count() {
 #ifdef _OPENMP
     return std::size_t(omp_get_max_threads());

@@ -140,11 +140,13 @@ std::vector<double> state_after(int threads, bool simd, bool spatial = false,
 // A bed from which particles are taken and placed above it every 10 steps (as re-insertions
 // are), some just above the highest particle, falling onto it; rebuild: a full rebuild after
 // every placement, instead of the list's update. sizes: the candidate list's size after each
-// step. through_steps: stepped by World::steps() (run_steps()).
+// step. through_steps: stepped by World::steps() (run_steps()). readings: the kinetic energy
+// and the highest touching particle's height after each step.
 std::vector<double> placed_after(int threads, bool rebuild, bool spatial,
                                  std::vector<std::size_t>* sizes = nullptr,
                                  Order order = Order::automatic, int* kept = nullptr,
-                                 bool through_steps = false) {
+                                 bool through_steps = false,
+                                 std::vector<double>* readings = nullptr) {
   use_threads(threads);
   const double d = 1e-3;
   World w = bed(true, spatial, 3000, order);
@@ -211,6 +213,8 @@ std::vector<double> placed_after(int threads, bool rebuild, bool spatial,
   run_steps(w, 300, through_steps, place, [&](int) {
     if (sizes) sizes->push_back(w.pairs().size());
     if (kept && far) *kept += w.pairs().size() == before;
+    if (readings)
+      readings->push_back(w.kinetic_energy()), readings->push_back(w.highest_touching());
   });
   return bits(w, spatial);
 }
@@ -330,18 +334,25 @@ TEST_CASE("World::steps() gives the bits of a loop of step()s, on 1-3 threads",
   // beds above with their sort, reads, placements and the rebuilds these bring, in between().
   for (const bool spatial : {false, true}) {
     INFO((spatial ? "quasi-2D" : "planar"));
+    // Reads in between() (the state, its energy, the highest touching particle: loops that
+    // the waiting team runs with the calling thread) give what they give between step()s.
     const auto plain = state_after(1, true, spatial);
-    const auto placed = placed_after(1, false, spatial);
+    std::vector<double> read;
+    const auto placed =
+        placed_after(1, false, spatial, nullptr, Order::automatic, nullptr, false, &read);
     for (const int threads : {1, 2, 3}) {
       INFO(threads << " threads");
       const auto one = state_after(threads, true, spatial, Order::automatic, threads == 2, true);
       CHECK(std::memcmp(plain.data(), one.data(), plain.size() * sizeof(double)) == 0);
       std::vector<std::size_t> sizes, sizes_steps;
       (void)placed_after(threads, false, spatial, &sizes);
-      const auto many =
-          placed_after(threads, false, spatial, &sizes_steps, Order::automatic, nullptr, true);
+      std::vector<double> read_steps;
+      const auto many = placed_after(threads, false, spatial, &sizes_steps, Order::automatic,
+                                     nullptr, true, &read_steps);
       CHECK(std::memcmp(placed.data(), many.data(), placed.size() * sizeof(double)) == 0);
       CHECK(sizes == sizes_steps); // the same list after every step
+      REQUIRE(read_steps.size() == read.size());
+      CHECK(std::memcmp(read.data(), read_steps.data(), read.size() * sizeof(double)) == 0);
     }
   }
 #ifdef _OPENMP
