@@ -704,7 +704,7 @@ StepFailure World::step() {
   Scan scanned;
   const FirstPass fp = first_pass();
   const std::size_t threads = pass_threads();
-  if (team_step(threads)) {
+  if (ordinary_step(threads)) {
     // The whole step in one parallel region, each thread on its own particles throughout,
     // unless the scan calls for a rebuild (or fails): then the forces as below.
     const bool watching = begin_pass(threads, true);
@@ -736,7 +736,7 @@ StepFailure World::step() {
 StepFailure World::steps(const std::function<bool()>& between) {
   for (;;) {
     const std::size_t threads = pass_threads();
-    if (!team_step(threads)) {
+    if (!ordinary_step(threads)) {
       if (auto f = step(); f.failed) return f;
       if (!between()) return {};
       continue;
@@ -779,17 +779,18 @@ StepFailure World::steps(const std::function<bool()>& between) {
             kick_owed_ = true;
             failure = end_pass(watching);
             bool more = false;
-            team_ = &team; // between()'s loops run on the team
+            Team* const outer = team_; // (a steps() within between() has its own)
+            team_ = &team;             // between()'s loops run on the team
             if (!failure.failed) try {
                 more = between();
               } catch (...) {
                 error = std::current_exception();
               }
-            team_ = nullptr;
-            next = failure.failed       ? Next::failed
-                   : !more              ? Next::stop
-                   : team_step(threads) ? Next::step
-                                        : Next::leave;
+            team_ = outer;
+            next = failure.failed           ? Next::failed
+                   : !more                  ? Next::stop
+                   : ordinary_step(threads) ? Next::step
+                                            : Next::leave;
             if (next == Next::step) {
               scanned.bad.store(false), scanned.moved.store(false);
               fp = first_pass();

@@ -71,10 +71,10 @@ public:
   // Steps until between() returns false: a step, then between(), which may do whatever a
   // caller may do between two step()s, and so on. The same bits as that loop of step()s; on
   // several threads the ordinary steps (neither a rebuild nor a placement due) run in one
-  // parallel region, between() on the calling thread while the others wait, instead of a
-  // region each (docs/speed.md). An exception from between() leaves the region and goes on
-  // to the caller. Returns the failure of the step that failed, if one did (between() is not
-  // called after it).
+  // parallel region, between() on the calling thread while the others wait (and run its
+  // parallel loops with it), instead of a region each (docs/speed.md). An exception from
+  // between() leaves the region and goes on to the caller. Returns the failure of the step that
+  // failed, if one did (between() is not called after it).
   StepFailure steps(const std::function<bool()>& between);
 
   // Adds a particle at rest in its history (no contacts yet). Returns its memory index.
@@ -268,7 +268,8 @@ private:
   StepFailure compute_forces(bool update_shear, const Scan* scanned = nullptr,
                              bool step_end = false);
   // A step's first pass: the last step's final kick where it is still owed, this step's kick
-  // and the drift, and the scan of the new positions (drift(), on any split of the particles).
+  // and the drift, and the scan of the new positions (drift_range(), on any split of the
+  // particles).
   struct FirstPass {
     ParticleState s;
     ParticleForces f;
@@ -277,9 +278,9 @@ private:
   };
   FirstPass first_pass(); // (the owed kick goes with it: kick_owed_ is false after)
   void drift_range(const FirstPass& fp, std::size_t b, std::size_t e, Scan& scanned);
-  // Whether a step on threads threads runs as one parallel region from its first pass to its
-  // forces: the shares stand, and neither a rebuild nor a placement's update is due.
-  bool team_step(std::size_t threads) const {
+  // Whether a step on threads threads is ordinary, one parallel region from its first pass to
+  // its forces: the shares stand, and neither a rebuild nor a placement's update is due.
+  bool ordinary_step(std::size_t threads) const {
     return threads > 1 && shares_fit(threads) && placed_.empty() && !list_stale();
   }
 
