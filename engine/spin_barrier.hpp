@@ -1,12 +1,12 @@
 #pragma once
 // A barrier for the threads of one team that waits on a shared counter: libgomp's barrier took
 // 1.35 us on two threads of the 2-core machine of docs/speed.md, this one 0.2 us (a step of
-// the 5000-particle silo is about 55 us on two threads). A waiter spins for a while, then
-// yields its core, so that more threads than cores still make progress. Every write made
-// before wait() by any thread is visible after it to all (release and acquire on the counter
-// and on the generation).
+// the 5000-particle silo is about 55 us on two threads). A waiter spins for about 75 us (a
+// step's waits are a few), then sleeps until the last one arrives (std::atomic::wait, a futex
+// here), so that a long wait, or more threads than cores, leaves the core to others. Every
+// write made before wait() by any thread is visible after it to all (release and acquire on
+// the counter and on the generation).
 #include <atomic>
-#include <thread>
 
 namespace silo {
 
@@ -21,18 +21,18 @@ public:
     if (arrived_.fetch_add(1, std::memory_order_acq_rel) + 1 == threads_) {
       arrived_.store(0, std::memory_order_relaxed);
       gen_.store(gen + 1, std::memory_order_release);
+      gen_.notify_all(); // (no system call where nobody sleeps)
       return;
     }
-    for (unsigned spins = 0; gen_.load(std::memory_order_acquire) == gen; ++spins) {
-      if (spins < spin_limit)
-        pause();
-      else
-        std::this_thread::yield();
+    for (unsigned spins = 0; spins < spin_limit; ++spins) {
+      if (gen_.load(std::memory_order_acquire) != gen) return;
+      pause();
     }
+    while (gen_.load(std::memory_order_acquire) == gen) gen_.wait(gen, std::memory_order_acquire);
   }
 
 private:
-  static constexpr unsigned spin_limit = 4096; // about 0.1 ms of pauses, then yields
+  static constexpr unsigned spin_limit = 4096; // pauses (18 ns each here), then it sleeps
   static void pause() {
 #if defined(__x86_64__) || defined(__i386__)
     __builtin_ia32_pause();
