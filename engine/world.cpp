@@ -11,7 +11,6 @@
 #include "contact_test.hpp"
 #include "integrate.hpp"
 #include "pair_kernel_simd.hpp"
-#include "spin_barrier.hpp"
 #include "state_io.hpp"
 #include "wall_geometry.hpp"
 
@@ -695,54 +694,32 @@ void World::drift_range(const FirstPass& fp, std::size_t b, std::size_t e, Scan&
 }
 
 StepFailure World::step() {
-  // The last step's final kick where it is still owed (nothing read the state since), this
-  // step's first kick and the drift, and the scan of the new positions that the forces begin
-  // with, in one parallel pass. The two kicks are kick()'s additions one after the other.
-  // A placement's list update reads the anchors only, so it goes first: after one that finds
-  // no new pair the shares stand, and the step keeps its one parallel region.
-  if (!placed_.empty() && !list_stale()) update_placed();
-  Scan scanned;
-  const FirstPass fp = first_pass();
-  const std::size_t threads = pass_threads();
-  if (ordinary_step(threads)) {
-    // The whole step in one parallel region, each thread on its own particles throughout,
-    // unless the scan calls for a rebuild (or fails): then the forces as below.
-    const bool watching = begin_pass(threads, true);
-    auto go = [&] { return !scanned.bad.load() && !scanned.moved.load(); };
-#pragma omp parallel num_threads(threads)
-    {
-#pragma omp for schedule(static, 1)
-      for (std::size_t t = 0; t < threads; ++t)
-        drift_range(fp, shares_[t].lo, shares_[t].hi, scanned);
-      // After the loop's barrier every thread reads the same scan, and decides alike.
-      if (go()) owned_forces(true, watching);
-    }
-    ++step_;
-    ++version_;
-    if (go()) {
-      shares_ahead_ = true;
-      kick_owed_ = true;
-      return end_pass(watching);
-    }
-    return compute_forces(true, &scanned, true);
-  }
-  for_ranges(p_.size(), [&](std::size_t b, std::size_t e) { drift_range(fp, b, e, scanned); });
-  ++step_;
-  ++version_;
-  // The step's last kick is owed from here (a failed step is never written, kicked or not).
-  return compute_forces(true, &scanned, true);
+  return steps([] { return false; });
 }
 
 StepFailure World::steps(const std::function<bool()>& between) {
+  // A step: the last step's final kick where it is still owed (nothing read the state since),
+  // this step's first kick and the drift, and the scan of the new positions that the forces
+  // begin with, in one parallel pass (the two kicks are kick()'s additions one after the
+  // other); then the forces. A placement's list update reads the anchors only, so it goes
+  // first: after one that finds no new pair the shares stand, and the step is ordinary.
   for (;;) {
+    if (!placed_.empty() && !list_stale()) update_placed();
     const std::size_t threads = pass_threads();
     if (!ordinary_step(threads)) {
-      if (auto f = step(); f.failed) return f;
+      Scan scanned;
+      const FirstPass fp = first_pass();
+      for_ranges(p_.size(), [&](std::size_t b, std::size_t e) { drift_range(fp, b, e, scanned); });
+      ++step_;
+      ++version_;
+      // The step's last kick is owed from here (a failed step is never written, kicked or not).
+      if (auto f = compute_forces(true, &scanned, true); f.failed) return f;
       if (!between()) return {};
       continue;
     }
-    // Ordinary steps in one region, as step() runs one: each thread on its own shares (its
-    // particles) throughout, with a barrier after the first pass and one after the forces;
+    // Ordinary steps in one region: each thread on its own shares (its particles)
+    // throughout, with a barrier after the first pass and one after the forces (unless the
+    // scan calls for a rebuild, or fails: then the forces after the region, as above);
     // then the calling thread ends the step, runs between() (whose parallel loops the others
     // run with it: Team) and sets up the next, and its release lets the team go on, or leave
     // where a step is not ordinary.

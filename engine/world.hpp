@@ -66,7 +66,8 @@ public:
   // run set-up). Call once before the first step of a new run.
   StepFailure setup_forces();
 
-  // One kick-drift-kick step with a force evaluation at the new positions.
+  // One kick-drift-kick step with a force evaluation at the new positions (steps() with a
+  // between() that stops after it).
   StepFailure step();
   // Steps until between() returns false: a step, then between(), which may do whatever a
   // caller may do between two step()s, and so on. The same bits as that loop of step()s; on
@@ -263,7 +264,7 @@ private:
   void scan(std::size_t begin, std::size_t end, Scan& out);
   Anchors anchors() const;
   static void record(const StateScan& s, Scan& out);
-  // step_end: the step's last evaluation (step() only): the particles below the watched height
+  // step_end: the step's last evaluation (steps() only): the particles below the watched height
   // are listed in its pass, and the step's last kick is owed from there (settle()).
   StepFailure compute_forces(bool update_shear, const Scan* scanned = nullptr,
                              bool step_end = false);
