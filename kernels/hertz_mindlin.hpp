@@ -29,6 +29,10 @@ inline double where(bool c, double a, double b) {
 inline Vec2 where(bool c, Vec2 a, Vec2 b) {
   return c ? a : b;
 }
+// Whether any contact of c holds (kernels/simd.hpp adds the batch one).
+inline bool any_lane(bool c) {
+  return c;
+}
 
 template <class V, class S, class R = double> struct ContactResult {
   V force;      // total contact force on i (normal + tangential); on j it is -force
@@ -81,10 +85,14 @@ hertz_mindlin(const ContactLaw& law, R r_star, R m_star, V d, R rinv, R delta, V
   // Sliding (ft_shear > ft_friction): the spring scaled back to the Coulomb limit and the
   // shear with it (a zero spring stays zero); sticking: the spring plus tangential damping.
   const auto slide = ft_shear > ft_friction;
+  const V ft_stick = ft0 - gamma_t * vtr;
+  // Where no contact slides (on a batch: no lane), the sliding branch, which would select
+  // nothing, is left out: its divisions (one, and one per component of the shear), which the
+  // core's divider takes one batch at a time (docs/speed.md, "A ceiling"). The same results.
+  if (!any_lane(slide)) return {fn * n + ft_stick, cross(n, ft_stick), fn};
   const auto spring = shrmag != 0.0;
   const R ratio = ft_friction / ft_shear;
   const V ft_slide = where(spring, ratio * ft0, V{});
-  const V ft_stick = ft0 - gamma_t * vtr;
   const V ft = where(slide, ft_slide, ft_stick);
   shear = where(slide && spring, -ft_slide / kt, shear);
   return {fn * n + ft, cross(n, ft), fn};
