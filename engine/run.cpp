@@ -10,7 +10,7 @@
 
 namespace silo {
 
-World make_world(const Scene& s) {
+World make_world(const Scene& s, const std::function<void(WorldConfig&)>& adjust) {
   Particles p;
   p.spatial = s.quasi2d();
   for (std::size_t k = 0; k < s.particles.size(); ++k) {
@@ -33,6 +33,7 @@ World make_world(const Scene& s) {
   pair_order_named(s.pair_order, c.pair_order); // a name parse_scene() has checked
   c.max_overlap_ratio =
       s.max_overlap_ratio > 0.0 ? s.max_overlap_ratio : assess(s, fastest_speed(s)).overlap_limit;
+  if (adjust) adjust(c);
   return World(std::move(p), s.all_walls(), c);
 }
 

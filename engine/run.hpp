@@ -20,8 +20,9 @@ enum ExitCode : int {
 };
 
 // The world of an explicit scene; its overlap limit is the scene's, or derived from the
-// scene's fastest impact (engine/stability.hpp) when the scene leaves it to "auto".
-World make_world(const Scene& scene);
+// scene's fastest impact (engine/stability.hpp) when the scene leaves it to "auto". adjust, if
+// given, sees the configuration last (a benchmark's settings that a scene does not name).
+World make_world(const Scene& scene, const std::function<void(WorldConfig&)>& adjust = {});
 
 struct RunResult {
   int exit_code = exit_ok;

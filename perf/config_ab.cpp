@@ -1,0 +1,130 @@
+// Two settings of the engine that no bit depends on, timed against each other in one process:
+// two worlds of the same explicit scene, one with each setting, stepped in turn in blocks of
+// steps (A B B A ...), so that the machine's swings of speed, which last seconds on the
+// project's shared machines, fall on both alike. Reports the time of each and the ratio per
+// pair of blocks, and checks that both worlds end in the same state, bit for bit.
+//
+//   config_ab SCENE.toml --a KEY=VALUE --b KEY=VALUE [--steps N] [--block K]
+//
+// Keys: pair_order = auto|list|memory, simd = 0|1 (add a key where a new
+// setting needs a measure). The threads are OMP_NUM_THREADS. The scene's sort_every is kept (both
+// worlds sort alike).
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "run.hpp"
+
+using namespace silo;
+
+namespace {
+
+[[noreturn]] void usage(const std::string& why) {
+  std::fprintf(stderr,
+               "config_ab: %s\nusage: config_ab SCENE.toml --a KEY=VALUE --b KEY=VALUE "
+               "[--steps N] [--block K]\n  keys: pair_order=auto|list|memory, simd=0|1\n",
+               why.c_str());
+  std::exit(2);
+}
+
+// The setting key=value applied to c.
+void apply_setting(WorldConfig& c, const std::string& setting) {
+  const auto eq = setting.find('=');
+  if (eq == std::string::npos) usage("a setting is KEY=VALUE, not '" + setting + "'");
+  const std::string key = setting.substr(0, eq), value = setting.substr(eq + 1);
+  if (key == "pair_order") {
+    if (!pair_order_named(value, c.pair_order))
+      usage("pair_order is auto, list or memory, not '" + value + "'");
+  } else if (key == "simd") {
+    if (value != "0" && value != "1") usage("simd is 0 or 1, not '" + value + "'");
+    c.simd = value == "1";
+  } else {
+    usage("unknown key '" + key + "'");
+  }
+}
+
+bool same_state(const Particles& a, const Particles& b) {
+  auto same = [](const std::vector<double>& u, const std::vector<double>& v) {
+    return u.size() == v.size() &&
+           (u.empty() || std::memcmp(u.data(), v.data(), 8 * u.size()) == 0);
+  };
+  return a.id == b.id && same(a.x, b.x) && same(a.z, b.z) && same(a.vx, b.vx) && same(a.vz, b.vz) &&
+         same(a.w, b.w) && same(a.y, b.y) && same(a.vy, b.vy) && same(a.wx, b.wx) &&
+         same(a.wz, b.wz);
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) usage("no scene");
+  std::string scene_path, sa, sb;
+  std::uint64_t steps = 4000, block = 100;
+  for (int k = 1; k < argc; ++k) {
+    const std::string arg = argv[k];
+    auto next = [&]() -> std::string {
+      if (k + 1 >= argc) usage(arg + " needs a value");
+      return argv[++k];
+    };
+    if (arg == "--a")
+      sa = next();
+    else if (arg == "--b")
+      sb = next();
+    else if (arg == "--steps")
+      steps = std::stoull(next());
+    else if (arg == "--block")
+      block = std::stoull(next());
+    else if (!arg.empty() && arg[0] != '-' && scene_path.empty())
+      scene_path = arg;
+    else
+      usage("bad argument " + arg);
+  }
+  if (scene_path.empty() || sa.empty() || sb.empty()) usage("a scene, --a and --b are needed");
+  if (block == 0 || steps < 2 * block) usage("--steps must hold two blocks of at least one step");
+  const Scene scene = load_scene(scene_path);
+  World a = make_world(scene, [&](WorldConfig& c) { apply_setting(c, sa); });
+  World b = make_world(scene, [&](WorldConfig& c) { apply_setting(c, sb); });
+  for (World* w : {&a, &b})
+    if (auto f = w->setup_forces(); f.failed)
+      return std::fprintf(stderr, "%s\n", f.what.c_str()), 3;
+
+  std::uint64_t done_a = 0, done_b = 0;
+  auto run = [&](World& w, std::uint64_t& done) {
+    std::uint64_t left = block;
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto f = w.steps([&] {
+      ++done;
+      if (--left == 0) return false;
+      if (scene.sort_every && (done + 1) % scene.sort_every == 0) w.sort_by_cells();
+      return true;
+    });
+    if (f.failed) std::fprintf(stderr, "config_ab: %s\n", f.what.c_str()), std::exit(3);
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+  double ta = 0.0, tb = 0.0;
+  std::vector<double> ratios; // b's time over a's, per pair of blocks
+  for (std::uint64_t k = 0; k + block <= steps; k += block) {
+    double x, y;
+    if ((k / block) % 2 == 0)
+      x = run(a, done_a), y = run(b, done_b);
+    else
+      y = run(b, done_b), x = run(a, done_a);
+    ta += x, tb += y;
+    ratios.push_back(y / x);
+  }
+  std::sort(ratios.begin(), ratios.end());
+  auto q = [&](double f) { return ratios[std::size_t(f * double(ratios.size() - 1) + 0.5)]; };
+  const double ps = double(scene.particles.size()) * double(done_a);
+  std::printf("%s: %zu particles, %llu steps each in blocks of %llu\n", scene_path.c_str(),
+              scene.particles.size(), (unsigned long long)done_a, (unsigned long long)block);
+  std::printf("a (%s): %.3f s, %.3g particle-steps/s\n", sa.c_str(), ta, ps / ta);
+  std::printf("b (%s): %.3f s, %.3g particle-steps/s\n", sb.c_str(), tb, ps / tb);
+  std::printf(
+      "b/a time: total %.4f, per pair of blocks median %.4f (quartiles %.4f, %.4f; %zu pairs)\n",
+      tb / ta, q(0.5), q(0.25), q(0.75), ratios.size());
+  const bool same = same_state(a.particles(), b.particles());
+  std::printf("end states: %s\n", same ? "the same bits" : "DIFFERENT");
+  return same ? 0 : 1;
+}
