@@ -35,8 +35,25 @@ World::World(Particles particles, std::vector<Wall> walls, const WorldConfig& co
   wsx_.assign(walls_.size(), std::vector<double>(p_.size(), 0.0));
   wsz_.assign(walls_.size(), std::vector<double>(p_.size(), 0.0));
   wsy_.assign(walls_.size(), std::vector<double>(p_.spatial ? p_.size() : 0, 0.0));
-  for (double r : p_.radius) max_radius_ = std::max(max_radius_, r);
+  measure_sizes();
   index_ids();
+}
+
+void World::measure_sizes() {
+  max_radius_ = 0.0;
+  for (double r : p_.radius) max_radius_ = std::max(max_radius_, r);
+  common_radius_ = common_mass_ = 0.0;
+  if (!config_.common_sizes || p_.size() == 0) return;
+  const double r = p_.radius[0], m = p_.mass[0];
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    if (p_.radius[i] != r || p_.mass[i] != m) return;
+  if (r > 0.0 && m > 0.0) common_radius_ = r, common_mass_ = m;
+}
+
+ParticleState World::kernel_state() {
+  ParticleState s = p_.state();
+  s.common_radius = common_radius_, s.common_mass = common_mass_;
+  return s;
 }
 
 void World::index_ids() {
@@ -512,7 +529,7 @@ bool World::begin_pass(std::size_t threads, bool step_end) {
 }
 
 void World::range_walls(std::size_t t, std::size_t b, std::size_t e, bool update_shear) {
-  const auto state = p_.state();
+  const auto state = kernel_state();
   const auto forces = p_.forces();
   ContactStats s;
   for (std::size_t w = 0; w < walls_.size(); ++w) {
@@ -551,7 +568,7 @@ void World::settle() const {
   if (!kick_owed_) return;
   auto& self = const_cast<World&>(*this); // the state completed, as a reader expects it
   for_ranges(p_.size(), [&](std::size_t b, std::size_t e) {
-    self.advance(self.p_.state(), self.p_.forces(), b, e, false);
+    self.advance(self.kernel_state(), self.p_.forces(), b, e, false);
   });
   kick_owed_ = false;
 }
@@ -566,7 +583,7 @@ void World::owned_forces(bool update_shear, bool watching) {
 }
 
 void World::share_forces(std::size_t t, bool update_shear, bool watching) {
-  const auto state = p_.state();
+  const auto state = kernel_state();
   const auto forces = p_.forces();
   const double start = omp_get_wtime();
   Share& sh = shares_[t];
@@ -645,7 +662,7 @@ StepFailure World::compute_forces(bool update_shear, const Scan* scanned, bool s
     const auto forces = p_.forces();
     range_stats_[0] =
         config_.simd
-            ? pair_forces_simd(config_.pair_law, p_.state(), list, forces, 0, list.i.size(),
+            ? pair_forces_simd(config_.pair_law, kernel_state(), list, forces, 0, list.i.size(),
                                config_.dt, update_shear, {}, dense_)
             : pair_forces(config_.pair_law, p_.state(), list, forces, config_.dt, update_shear);
     dense_ = dense_pairs(range_stats_[0].contacts, list.i.size());
@@ -677,7 +694,7 @@ void World::advance(const ParticleState& s, const ParticleForces& f, std::size_t
 }
 
 World::FirstPass World::first_pass() {
-  FirstPass fp{p_.state(), p_.forces(), anchors(), kick_owed_ ? 2u : 1u};
+  FirstPass fp{kernel_state(), p_.forces(), anchors(), kick_owed_ ? 2u : 1u};
   kick_owed_ = false;
   return fp;
 }
@@ -972,8 +989,7 @@ void World::load(std::FILE* f) {
     throw std::runtime_error("the state file is truncated");
   step_ = meta[0], force_rebuild_ = meta[1] != 0;
   placed_.clear();
-  max_radius_ = 0.0;
-  for (double r : p_.radius) max_radius_ = std::max(max_radius_, r);
+  measure_sizes();
   index_ids();
   pairs_.remap(index_of_id_);
   shares_valid_ = false, shares_ahead_ = false;

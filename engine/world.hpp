@@ -41,6 +41,9 @@ struct WorldConfig {
   enum class PairOrder { automatic, list, memory };
   PairOrder pair_order = PairOrder::automatic;
   std::size_t memory_order_from = 32768;
+  // Where every particle has the same radius and mass, the SIMD kernels take them as constants
+  // (ParticleState::common_radius; no bit depends on it).
+  bool common_sizes = true;
 };
 
 // The scene's names of the pair orders: "auto", "list", "memory" (false for any other name).
@@ -366,6 +369,9 @@ private:
   std::vector<std::uint32_t> index_of_id_;
   std::vector<std::uint64_t> keys_;
   double max_radius_ = 0.0;
+  double common_radius_ = 0.0, common_mass_ = 0.0; // ParticleState's (0: sizes differ)
+  void measure_sizes();                            // the three above, from p_
+  ParticleState kernel_state();                    // p_.state() with the common sizes
   std::uint64_t step_ = 0, contacts_ = 0;
   double max_overlap_ = 0.0;
   double external_work_ = 0.0;

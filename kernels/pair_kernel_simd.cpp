@@ -20,6 +20,15 @@ std::size_t simd_width() {
   return w();
 }
 
+void take_common_sizes(PairBatchArgs& a, double r, double m) {
+  if (!(r > 0.0 && m > 0.0)) {
+    a.common_radius = a.common_mass = a.common_r_star = a.common_m_star = 0.0;
+    return;
+  }
+  a.common_radius = r, a.common_mass = m;
+  a.common_r_star = r * r / (r + r), a.common_m_star = m * m / (m + m);
+}
+
 namespace {
 // The state and the list for the kernel, on the pairs begin .. begin + pairs (a batch multiple);
 // the caller adds where the results go.
@@ -30,6 +39,7 @@ PairBatchArgs pair_args(const ParticleState& p, PairListView list, std::size_t b
   a.radius = p.radius.data(), a.mass = p.mass.data();
   a.i = list.i.data(), a.j = list.j.data(), a.sx = list.sx.data(), a.sz = list.sz.data();
   a.begin = begin, a.pairs = pairs, a.dt = dt, a.update_shear = update_shear;
+  take_common_sizes(a, p.common_radius, p.common_mass);
   if (p.spatial()) {
     a.y = p.y.data(), a.vy = p.vy.data(), a.wx = p.wx.data(), a.wz = p.wz.data();
     a.sy = list.sy.data();
@@ -121,6 +131,8 @@ FacesBatchArgs faces_args(const Wall& first, const Wall& second, const ParticleS
   a.face_y[0] = first.face_y, a.face_y[1] = second.face_y;
   a.face_ny[0] = first.face_ny, a.face_ny[1] = second.face_ny;
   a.dt = dt, a.update_shear = update_shear;
+  if (p.common_radius > 0.0 && p.common_mass > 0.0)
+    a.common_radius = p.common_radius, a.common_mass = p.common_mass;
   return a;
 }
 
@@ -158,6 +170,8 @@ IntegrateArgs integrate_args(const ParticleState& p, const ParticleForces& f, Ve
     a.x_ref = anchors.x.data(), a.z_ref = anchors.z.data(), a.limit = anchors.limit;
     if (p.spatial()) a.y_ref = anchors.y.data();
   }
+  if (p.common_radius > 0.0 && p.common_mass > 0.0)
+    a.common_radius = p.common_radius, a.common_mass = p.common_mass;
   return a;
 }
 

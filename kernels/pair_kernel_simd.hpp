@@ -39,7 +39,13 @@ struct PairBatchArgs {
   // contact, in place (dense: best when nearly every candidate is a contact, as in a bed at
   // rest), or on the contacts only, gathered first (best when many candidates are apart).
   bool dense = false;
+  // ParticleState::common_radius and common_mass (0: none), with the effective radius and mass
+  // of two such particles (R R / (R + R), as the law computes them lane by lane: the same bits).
+  double common_radius = 0.0, common_mass = 0.0, common_r_star = 0.0, common_m_star = 0.0;
 };
+
+// Sets a's common sizes from a ParticleState's (radius and mass both > 0; else none).
+void take_common_sizes(PairBatchArgs& a, double radius, double mass);
 
 // One wall against the particles near it, in batches: wall_forces() lane by lane, bit for bit
 // (WallKernel). Any kind: a plane or a segment (in the quasi-2D model a plane along y or a
@@ -86,6 +92,7 @@ struct FacesBatchArgs {
   double face_y[2], face_ny[2];
   double dt;
   bool update_shear;
+  double common_radius = 0.0, common_mass = 0.0; // ParticleState's (0: none)
 };
 
 // The arguments for both faces over every particle of p (count: all of them; a kernel call
@@ -116,6 +123,7 @@ struct IntegrateArgs {
   // With drift: scan_state() of the new state (x_ref null: no anchors).
   const double *x_ref = nullptr, *z_ref = nullptr, *y_ref = nullptr;
   double limit = 0.0;
+  double common_radius = 0.0, common_mass = 0.0; // ParticleState's (0: none)
 };
 
 // The arguments for all of p and f (count: every particle; a kernel call needs a batch

@@ -213,7 +213,11 @@ lane_test(const PairBatchArgs& a, const std::uint32_t* pi, const std::uint32_t* 
   constexpr std::size_t W = B::size;
   auto gi = [&](const double* f) { return lanes<B>(f, pi, std::make_index_sequence<W>{}); };
   auto gj = [&](const double* f) { return lanes<B>(f, pj, std::make_index_sequence<W>{}); };
-  LaneTest<Arch, S> t{gi(a.radius), gj(a.radius), {}, {}};
+  const bool common = a.common_radius > 0.0;
+  LaneTest<Arch, S> t{common ? B(a.common_radius) : gi(a.radius),
+                      common ? B(a.common_radius) : gj(a.radius),
+                      {},
+                      {}};
   t.d.x = gi(a.x) - gj(a.x);
   t.d.z = gi(a.z) - gj(a.z);
   if constexpr (S) t.d.y = gi(a.y) - gj(a.y);
@@ -243,12 +247,16 @@ lane_law(const ContactLaw& law, const PairBatchArgs& a, const std::uint32_t* pi,
   auto gi = [&](const double* f) { return lanes<B>(f, pi, std::make_index_sequence<W>{}); };
   auto gj = [&](const double* f) { return lanes<B>(f, pj, std::make_index_sequence<W>{}); };
   const B radsum = bri + brj;
-  const B bmi = gi(a.mass), bmj = gj(a.mass);
   const B r = xsimd::sqrt(dot(d, d));
   const B rinv = B(1.0) / r;
   const B delta = radsum - r;
-  const B r_star = bri * brj / (bri + brj);
-  const B m_star = bmi * bmj / (bmi + bmj);
+  B r_star, m_star;
+  if (a.common_radius > 0.0) { // every lane's radii and masses the same: their R* and m*
+    r_star = B(a.common_r_star), m_star = B(a.common_m_star);
+  } else {
+    const B bmi = gi(a.mass), bmj = gj(a.mass);
+    r_star = bri * brj / (bri + brj), m_star = bmi * bmj / (bmi + bmj);
+  }
   const B ci = bri - 0.5 * delta, cj = brj - 0.5 * delta;
   V v_rel;
   v_rel.x = gi(a.vx) - gj(a.vx);
@@ -265,6 +273,12 @@ lane_law(const ContactLaw& law, const PairBatchArgs& a, const std::uint32_t* pi,
   return {hertz_mindlin<V, Spin, B>(law, r_star, m_star, d, rinv, delta, v_rel, w_lever, shear,
                                     a.update_shear, a.dt),
           ci, cj, delta};
+}
+
+// add_lanes()' maximum as the deepest overlap ratio (with a common radius it is the deepest
+// overlap).
+template <class B> inline B deepest_ratio(const PairBatchArgs& a, const B& deepest) {
+  return a.common_radius > 0.0 ? deepest / B(a.common_radius) : deepest;
 }
 
 // A batch's results added to its particles, pair_forces()' additions lane by lane in list
@@ -304,8 +318,12 @@ add_lanes(const PairBatchArgs& a, const std::uint32_t* pi, const std::uint32_t* 
   }
   // The statistics without a branch: the count, and the deepest overlap as a maximum over the
   // lanes (every ratio of a contact is finite and positive, as the positions are finite, so the
-  // maximum is the scalar code's whatever the order; lanes past valid repeat a contact's).
-  deepest = xsimd::max(deepest, keep(r.delta / xsimd::min(bri, brj)));
+  // maximum is the scalar code's whatever the order; lanes past valid repeat a contact's). With
+  // a common radius, the deepest overlap itself, divided by the radius once at the end
+  // (deepest_ratio(): a rounded division by a positive constant keeps the order, so the same
+  // bits).
+  deepest =
+      xsimd::max(deepest, keep(a.common_radius > 0.0 ? r.delta : r.delta / xsimd::min(bri, brj)));
   if constexpr (Masked)
     for (std::size_t l = 0; l < W; ++l) stats.contacts += in[l];
   else
@@ -382,7 +400,7 @@ ContactStats in_place_batches(const ContactLaw& law, const PairBatchArgs& a) {
     if constexpr (S) shear_out.y.store_unaligned(a.sy + k0);
     add_lanes<Arch, S, Owners, true>(a, pi, pj, r, bri, brj, touching, in, W, stats, deepest);
   }
-  join_deepest(stats, deepest);
+  join_deepest(stats, deepest_ratio(a, deepest));
   return stats;
 }
 
@@ -419,7 +437,9 @@ ContactStats compacted_batches(const ContactLaw& law, const PairBatchArgs& a) {
     d.x = B::load_aligned(t.dx + h), d.z = B::load_aligned(t.dz + h);
     shear.x = B::load_aligned(t.sx + h), shear.z = B::load_aligned(t.sz + h);
     if constexpr (S) d.y = B::load_aligned(t.dy + h), shear.y = B::load_aligned(t.sy + h);
-    const B bri = B::load_aligned(t.ri + h), brj = B::load_aligned(t.rj + h);
+    const bool common = a.common_radius > 0.0;
+    const B bri = common ? B(a.common_radius) : B::load_aligned(t.ri + h);
+    const B brj = common ? B(a.common_radius) : B::load_aligned(t.rj + h);
     const auto r = lane_law<Arch, S>(law, a, t.i + h, t.j + h, bri, brj, d, shear);
     const std::uint32_t* pk = t.k + h;
     if (valid == W && pk[W - 1] - pk[0] == W - 1) { // consecutive pairs (a run in contact)
@@ -461,8 +481,7 @@ ContactStats compacted_batches(const ContactLaw& law, const PairBatchArgs& a) {
       append<W>(t.j + n, pj, bits, in);
       append(t.dx + n, d.x, bits, in);
       append(t.dz + n, d.z, bits, in);
-      append(t.ri + n, bri, bits, in);
-      append(t.rj + n, brj, bits, in);
+      if (a.common_radius == 0.0) append(t.ri + n, bri, bits, in), append(t.rj + n, brj, bits, in);
       append(t.sx + n, B::load_unaligned(a.sx + k0), bits, in);
       append(t.sz + n, B::load_unaligned(a.sz + k0), bits, in);
       if constexpr (S) {
@@ -481,7 +500,7 @@ ContactStats compacted_batches(const ContactLaw& law, const PairBatchArgs& a) {
     for (std::size_t e = n; e < W; ++e) t.copy(e, n - 1, S);
     law_batch(0, n);
   }
-  join_deepest(stats, deepest);
+  join_deepest(stats, deepest_ratio(a, deepest));
   return stats;
 }
 
@@ -505,12 +524,22 @@ template <class Arch> StateScan IntegrateKernel::operator()(Arch, const Integrat
   // fails for a particle too far and for NaN.
   M finite(true), stay(true);
   auto check = [&](const B& v) { finite = finite && (xsimd::abs(v) <= largest); };
+  // With a common radius and mass, the two divisions once (the same operations: the same bits).
+  const bool common = a.common_radius > 0.0;
+  const double cm = a.common_mass, cr = a.common_radius;
+  const B common_dtfm(common ? dtf / cm : 0.0);
+  const B common_rotate(common ? dtf_rotate / (cr * cr * cm) : 0.0);
   for (std::size_t i = 0; i < a.count; i += W) {
-    const B m = B::load_unaligned(a.mass + i), r = B::load_unaligned(a.radius + i);
+    const B m = common ? B(cm) : B::load_unaligned(a.mass + i);
     const B fx = B::load_unaligned(a.fx + i) + m * bgx;
     const B fz = B::load_unaligned(a.fz + i) + m * bgz;
-    const B dtfm = bdtf / m;
-    const B dti_rotate = brot / (r * r * m);
+    B dtfm, dti_rotate;
+    if (common) {
+      dtfm = common_dtfm, dti_rotate = common_rotate;
+    } else {
+      const B r = B::load_unaligned(a.radius + i);
+      dtfm = bdtf / m, dti_rotate = brot / (r * r * m);
+    }
     const B t = B::load_unaligned(a.t + i);
     B vx = B::load_unaligned(a.vx + i), vz = B::load_unaligned(a.vz + i);
     B w = B::load_unaligned(a.w + i);
@@ -695,10 +724,11 @@ ContactStats FacesKernel::operator()(Arch, const ContactLaw& law, const FacesBat
   alignas(64) bool in[W];
   const B zero(0.0), y0(a.face_y[0]), y1(a.face_y[1]), ny0(a.face_ny[0]), ny1(a.face_ny[1]);
   B deepest(0.0);
+  const bool common = a.common_radius > 0.0;
   for (std::size_t i = 0; i < a.count; i += W) {
     auto get = [&](const double* f) { return B::load_unaligned(f + i); };
     auto put = [&](double* f, const B& x) { x.store_unaligned(f + i); };
-    const B br = get(a.radius), y = get(a.y);
+    const B br = common ? B(a.common_radius) : get(a.radius), y = get(a.y);
     // wall_contact() of each face: the signed distance along its normal; touching iff below R.
     const B d0 = (y - y0) * ny0, d1 = (y - y1) * ny1;
     const auto t0 = d0 < br, t1 = d1 < br, t = t0 || t1;
@@ -731,10 +761,10 @@ ContactStats FacesKernel::operator()(Arch, const ContactLaw& law, const FacesBat
     // One face per lane (the one touched; the other face's values where neither is, unused).
     auto pick = [&](double* const* f) { return xsimd::select(t0, get(f[0]), get(f[1])); };
     V shear{pick(a.sx), pick(a.sy), pick(a.sz)};
-    const auto [c, torque, delta] =
-        wall_law<Arch>(law, br, get(a.mass), V{zero, dist * xsimd::select(t0, ny0, ny1), zero},
-                       dist, V{get(a.vx), get(a.vy), get(a.vz)}, V{get(a.wx), get(a.w), get(a.wz)},
-                       shear, a.update_shear, a.dt);
+    const auto [c, torque, delta] = wall_law<Arch>(
+        law, br, common ? B(a.common_mass) : get(a.mass),
+        V{zero, dist * xsimd::select(t0, ny0, ny1), zero}, dist, V{get(a.vx), get(a.vy), get(a.vz)},
+        V{get(a.wx), get(a.w), get(a.wz)}, shear, a.update_shear, a.dt);
     // A lane apart from a face gets zero shear from it; a lane adds +0 where it touches
     // neither, which leaves its sums unchanged (contact_kernels.hpp).
     const std::array<Mask<Arch>, 2> touches{t0, t1};
@@ -748,9 +778,11 @@ ContactStats FacesKernel::operator()(Arch, const ContactLaw& law, const FacesBat
     add(a.tx, torque.x), add(a.t, torque.y), add(a.tz, torque.z);
     t.store_aligned(in);
     for (std::size_t l = 0; l < W; ++l) stats.contacts += in[l];
-    deepest = xsimd::max(deepest, xsimd::select(t, delta / br, zero)); // finite, positive
+    // Finite and positive; with a common radius the deepest overlap, divided once at the end
+    // (add_lanes()).
+    deepest = xsimd::max(deepest, xsimd::select(t, common ? delta : delta / br, zero));
   }
-  join_deepest(stats, deepest);
+  join_deepest(stats, common ? deepest / B(a.common_radius) : deepest);
   return stats;
 }
 

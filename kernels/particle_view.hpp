@@ -15,11 +15,14 @@ struct ParticleState {
   std::span<double> x, z, vx, vz, w; // position (m), velocity (m/s), spin about y (rad/s)
   std::span<const double> radius, mass;
   std::span<double> y = {}, vy = {}, wx = {}, wz = {}; // quasi-2D only
+  // The radius and mass that every particle has, where they all share one (0: not known to);
+  // the SIMD kernels then take them as constants instead of gathering them.
+  double common_radius = 0.0, common_mass = 0.0;
   bool spatial() const { return !y.empty(); }
   ParticleState sub(std::size_t b, std::size_t e) const { // the particles [b, e)
     auto part = [&](auto sp) { return sp.empty() ? sp : sp.subspan(b, e - b); };
-    return {part(x),    part(z), part(vx), part(vz), part(w), part(radius),
-            part(mass), part(y), part(vy), part(wx), part(wz)};
+    return {part(x), part(z),  part(vx), part(vz), part(w),       part(radius), part(mass),
+            part(y), part(vy), part(wx), part(wz), common_radius, common_mass};
   }
 };
 

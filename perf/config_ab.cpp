@@ -6,7 +6,7 @@
 //
 //   config_ab SCENE.toml --a KEY=VALUE --b KEY=VALUE [--steps N] [--block K]
 //
-// Keys: pair_order = auto|list|memory, simd = 0|1 (add a key where a new
+// Keys: pair_order = auto|list|memory, simd = 0|1, common_sizes = 0|1 (add a key where a new
 // setting needs a measure). The threads are OMP_NUM_THREADS. The scene's sort_every is kept (both
 // worlds sort alike).
 #include <algorithm>
@@ -23,10 +23,11 @@ using namespace silo;
 namespace {
 
 [[noreturn]] void usage(const std::string& why) {
-  std::fprintf(stderr,
-               "config_ab: %s\nusage: config_ab SCENE.toml --a KEY=VALUE --b KEY=VALUE "
-               "[--steps N] [--block K]\n  keys: pair_order=auto|list|memory, simd=0|1\n",
-               why.c_str());
+  std::fprintf(
+      stderr,
+      "config_ab: %s\nusage: config_ab SCENE.toml --a KEY=VALUE --b KEY=VALUE "
+      "[--steps N] [--block K]\n  keys: pair_order=auto|list|memory, simd=0|1, common_sizes=0|1\n",
+      why.c_str());
   std::exit(2);
 }
 
@@ -38,6 +39,9 @@ void apply_setting(WorldConfig& c, const std::string& setting) {
   if (key == "pair_order") {
     if (!pair_order_named(value, c.pair_order))
       usage("pair_order is auto, list or memory, not '" + value + "'");
+  } else if (key == "common_sizes") {
+    if (value != "0" && value != "1") usage("common_sizes is 0 or 1, not '" + value + "'");
+    c.common_sizes = value == "1";
   } else if (key == "simd") {
     if (value != "0" && value != "1") usage("simd is 0 or 1, not '" + value + "'");
     c.simd = value == "1";

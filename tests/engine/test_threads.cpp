@@ -23,10 +23,13 @@ using namespace silo;
 namespace {
 
 // A loaded bed; spatial: the quasi-2D model, centres spread across a box 1.1 d deep with
-// in-plane spin axes and out-of-plane velocities, front and back walls.
+// in-plane spin axes and out-of-plane velocities, front and back walls. one: every particle of
+// diameter d (the kernels then take the common radius and mass as constants), else diameters
+// that differ by up to 2e-5.
 using Order = WorldConfig::PairOrder;
 
-World bed(bool simd, bool spatial, std::size_t n = 20000, Order order = Order::automatic) {
+World bed(bool simd, bool spatial, std::size_t n = 20000, Order order = Order::automatic,
+          bool one = false) {
   const double d = 1e-3, a = 0.9995 * d, hz = a * std::sqrt(3.0) / 2;
   const std::size_t per_row = 100;
   std::mt19937_64 g(5);
@@ -35,7 +38,7 @@ World bed(bool simd, bool spatial, std::size_t n = 20000, Order order = Order::a
   p.spatial = spatial;
   for (std::size_t k = 0; k < n; ++k) {
     const std::size_t row = k / per_row, col = k % per_row;
-    const double r = 0.5 * d * (1 + 0.1 * u(g) / d);
+    const double r = 0.5 * d * (1 + (one ? 0.0 : 0.1 * u(g) / d));
     const double x = 0.5 * d + double(col) * a + (row % 2 ? 0.5 * a : 0.0) + u(g);
     const double z = 0.5 * d + 1e-4 * d + double(row) * hz + u(g);
     const double vx = 0.01 * u(g) / d;
@@ -119,12 +122,12 @@ void run_steps(World& w, int n, bool through_steps, Before before, After after) 
 
 // read_each_step: the state read after every step (World::particles(), which makes the step's
 // last kick there), instead of that kick going with the next step's first pass.
-// through_steps: stepped by World::steps() (run_steps()).
+// through_steps: stepped by World::steps() (run_steps()). one: bed()'s.
 std::vector<double> state_after(int threads, bool simd, bool spatial = false,
                                 Order order = Order::automatic, bool read_each_step = false,
-                                bool through_steps = false) {
+                                bool through_steps = false, bool one = false) {
   use_threads(threads);
-  World w = bed(simd, spatial, 20000, order);
+  World w = bed(simd, spatial, 20000, order, one);
   REQUIRE_FALSE(w.setup_forces().failed);
   run_steps(
       w, 300, through_steps,
@@ -253,6 +256,24 @@ TEST_CASE("quasi-2D: 1, 2 and 3 threads and the scalar kernel give the same bits
     fy = std::max(fy, std::fabs(one[k + 12])), tx = std::max(tx, std::fabs(one[k + 13]));
   CHECK(fy > 0.0);
   CHECK(tx > 0.0);
+#ifdef _OPENMP
+  omp_set_num_threads(omp_get_num_procs());
+#endif
+}
+
+TEST_CASE("one size for all: the kernels' common radius and mass give the scalar kernel's bits, "
+          "on 1-3 threads",
+          "[engine][threads]") {
+  for (const bool spatial : {false, true}) {
+    INFO((spatial ? "quasi-2D" : "planar"));
+    const auto scalar = state_after(1, false, spatial, Order::automatic, false, false, true);
+    CHECK(scalar.back() > 30000); // contacts: a loaded bed
+    for (const int threads : {1, 2, 3}) {
+      INFO(threads << " threads");
+      const auto simd = state_after(threads, true, spatial, Order::automatic, false, false, true);
+      CHECK(std::memcmp(scalar.data(), simd.data(), scalar.size() * sizeof(double)) == 0);
+    }
+  }
 #ifdef _OPENMP
   omp_set_num_threads(omp_get_num_procs());
 #endif

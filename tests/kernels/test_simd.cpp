@@ -96,12 +96,18 @@ void relayout(Case& c, int layout, std::uint64_t seed) {
   c = o;
 }
 
+// Every particle of radius 0.5 mm and its mass: a monodisperse scene, whose kernels take the
+// common radius and mass as constants (ParticleState::common_radius).
+void one_size(std::vector<double>& r, std::vector<double>& m) {
+  for (std::size_t k = 0; k < r.size(); ++k) r[k] = 0.5e-3, m[k] = sphere_mass(0.5e-3, 2500.0);
+}
+
 bool same(const std::vector<double>& a, const std::vector<double>& b) {
   return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
 }
 
 template <class Arch>
-ContactStats run_arch(const ContactLaw& law, Case& c, double dt, bool upd, bool dense) {
+ContactStats run_arch(const ContactLaw& law, Case& c, double dt, bool upd, bool dense, bool one) {
   // The batches, then the last pairs (fewer than a batch) by the scalar code, in list order.
   const std::size_t n = c.i.size();
   const std::size_t width = Arch::alignment() / sizeof(double);
@@ -113,6 +119,7 @@ ContactStats run_arch(const ContactLaw& law, Case& c, double dt, bool upd, bool 
   args.fx = c.fx.data(), args.fz = c.fz.data(), args.t = c.t.data();
   args.begin = 0, args.pairs = full, args.dt = dt, args.update_shear = upd;
   args.dense = dense; // the law in place on every lane, or on the contacts gathered first
+  if (one) take_common_sizes(args, c.r[0], c.m[0]); // one size for all: told to the kernel
   ContactStats st = PairKernel{}(Arch{}, law, args);
   const PairListView list{c.i, c.j, c.sx, c.sz};
   merge(st, pair_forces(law, ParticleState{c.x, c.z, c.vx, c.vz, c.w, c.r, c.m},
@@ -139,15 +146,18 @@ TEST_CASE("SIMD pair kernel equals the scalar kernel bit for bit", "[kernels][si
   const auto avail = xsimd::available_architectures();
   INFO("dispatched: " << simd_arch());
   int checked = 0;
-  // A tail of 3 (and 1) pairs after the batches, and none; the list in three layouts.
+  // A tail of 3 (and 1) pairs after the batches, and none; the list in three layouts; every
+  // particle of one size (one_size(), told to the kernel), or sizes that differ.
   for (std::size_t pairs : {203u, 64u})
-    for (int variant = 0; variant < 96; ++variant) {
-      const int layout = variant / 32;
+    for (int pass = 0; pass < 192; ++pass) {
+      const int variant = pass % 96, layout = variant / 32;
+      const bool one = pass >= 96;
       const ContactLaw law = variant_law(variant & 1, variant & 2, variant & 16, variant & 4);
       const bool update = !(variant & 8);
       const double dt = 1e-5;
       Case base = make_case(pairs, 100 + std::uint64_t(variant % 32));
       relayout(base, layout, 7 + std::uint64_t(variant));
+      if (one) one_size(base.r, base.m);
       Case ref = base;
       const ContactStats rs =
           pair_forces(law, ParticleState{ref.x, ref.z, ref.vx, ref.vz, ref.w, ref.r, ref.m},
@@ -158,7 +168,7 @@ TEST_CASE("SIMD pair kernel equals the scalar kernel bit for bit", "[kernels][si
         Case c = base;
         const ContactStats st = run(c);
         INFO(name << ", variant " << variant % 32 << ", layout " << layout << ", " << pairs
-                  << " pairs");
+                  << " pairs" << (one ? ", one size" : ""));
         CHECK(same(c.fx, ref.fx));
         CHECK(same(c.fz, ref.fz));
         CHECK(same(c.t, ref.t));
@@ -174,15 +184,18 @@ TEST_CASE("SIMD pair kernel equals the scalar kernel bit for bit", "[kernels][si
       };
       for (const bool dense : {false, true}) {
         INFO((dense ? "in place" : "contacts gathered"));
-        check("sse2", [&](Case& c) { return run_arch<xsimd::sse2>(law, c, dt, update, dense); });
+        check("sse2",
+              [&](Case& c) { return run_arch<xsimd::sse2>(law, c, dt, update, dense, one); });
         if (avail.avx2)
-          check("avx2", [&](Case& c) { return run_arch<xsimd::avx2>(law, c, dt, update, dense); });
+          check("avx2",
+                [&](Case& c) { return run_arch<xsimd::avx2>(law, c, dt, update, dense, one); });
         if (avail.avx512f)
           check("avx512f",
-                [&](Case& c) { return run_arch<xsimd::avx512f>(law, c, dt, update, dense); });
+                [&](Case& c) { return run_arch<xsimd::avx512f>(law, c, dt, update, dense, one); });
         check("dispatched", [&](Case& c) {
           // In two calls, the first ending inside a batch: the sums do not depend on it.
-          const ParticleState s{c.x, c.z, c.vx, c.vz, c.w, c.r, c.m};
+          ParticleState s{c.x, c.z, c.vx, c.vz, c.w, c.r, c.m};
+          if (one) s.common_radius = c.r[0], s.common_mass = c.m[0];
           const ParticleForces f{c.fx, c.fz, c.t};
           const PairListView l{c.i, c.j, c.sx, c.sz};
           ContactStats st = pair_forces_simd(law, s, l, f, 0, 37, dt, update, {}, dense);
@@ -191,7 +204,7 @@ TEST_CASE("SIMD pair kernel equals the scalar kernel bit for bit", "[kernels][si
         });
       }
     }
-  CHECK(checked >= 768);
+  CHECK(checked >= 1536);
 }
 
 TEST_CASE("the random contacts both stick and slide", "[kernels][simd]") {
@@ -224,7 +237,12 @@ struct Case3 {
   std::vector<double> wsx, wsy, wsz; // face shear, by particle
   std::vector<double> ofx, ofz;      // the face's force per particle (when asked for)
   std::vector<std::uint32_t> i, j, near;
-  ParticleState state() { return {x, z, vx, vz, w, r, m, y, vy, wx, wz}; }
+  bool one = false; // every particle of one size (one_size()), told to the kernels
+  ParticleState state() {
+    ParticleState s{x, z, vx, vz, w, r, m, y, vy, wx, wz};
+    if (one) s.common_radius = r[0], s.common_mass = m[0];
+    return s;
+  }
   ParticleForces forces() { return {fx, fz, t, fy, tx, tz}; }
 };
 
@@ -296,7 +314,9 @@ TEST_CASE("quasi-2D: SIMD pair and face-wall kernels equal the scalar ones bit f
   const auto avail = xsimd::available_architectures();
   int checked = 0;
   for (std::size_t pairs : {203u, 64u})
-    for (int variant = 0; variant < 128; ++variant) {
+    for (int pass = 0; pass < 256; ++pass) {
+      const int variant = pass % 128;
+      const bool one = pass >= 128; // every particle of one size (one_size()), told to the kernels
       // Bits: 1 limit_force, 2 no tangential damping, 4 no shear update, 8 e = 1, 16 gaps in
       // the face's near list, 32 the face's force per particle asked for, 64 far pairs in a
       // shuffled list, with the shear of pairs apart kept.
@@ -304,8 +324,8 @@ TEST_CASE("quasi-2D: SIMD pair and face-wall kernels equal the scalar ones bit f
       const bool update = !(variant & 4);
       const double dt = 1e-5;
       const Wall face = front_wall(1.1e-3);
-      const Case3 base =
-          make_case3(pairs, 300 + std::uint64_t(variant), variant & 16, variant & 64);
+      Case3 base = make_case3(pairs, 300 + std::uint64_t(variant), variant & 16, variant & 64);
+      if (one) one_size(base.r, base.m), base.one = true;
       const bool outs = variant & 32;
       auto out_x = [&](Case3& c) { return outs ? std::span<double>(c.ofx) : std::span<double>{}; };
       auto out_z = [&](Case3& c) { return outs ? std::span<double>(c.ofz) : std::span<double>{}; };
@@ -322,7 +342,8 @@ TEST_CASE("quasi-2D: SIMD pair and face-wall kernels equal the scalar ones bit f
         Case3 c = base;
         const ContactStats sp = pair_pass(c);
         const ContactStats sw = face_pass(c, face);
-        INFO(name << ", variant " << variant << ", " << pairs << " pairs");
+        INFO(name << ", variant " << variant << ", " << pairs << " pairs"
+                  << (one ? ", one size" : ""));
         CHECK(same3(c, ref));
         CHECK(sp.contacts == rp.contacts);
         CHECK(std::memcmp(&sp.max_overlap_ratio, &rp.max_overlap_ratio, 8) == 0);
@@ -350,6 +371,7 @@ TEST_CASE("quasi-2D: SIMD pair and face-wall kernels equal the scalar ones bit f
                 args.fx = c.fx.data(), args.fz = c.fz.data(), args.t = c.t.data();
                 args.fy = c.fy.data(), args.tx = c.tx.data(), args.tz = c.tz.data();
                 args.dense = dense;
+                if (c.one) take_common_sizes(args, c.r[0], c.m[0]);
                 ContactStats st = PairKernel{}(Arch{}, law, args);
                 const PairListView list{c.i, c.j, c.sx, c.sz, c.sy};
                 merge(st,
@@ -390,7 +412,7 @@ TEST_CASE("quasi-2D: SIMD pair and face-wall kernels equal the scalar ones bit f
                                     dt, update, out_x(c), out_z(c));
           });
     }
-  CHECK(checked >= 384);
+  CHECK(checked >= 768);
 }
 
 namespace {
@@ -529,8 +551,10 @@ TEST_CASE("SIMD plane and segment wall kernels equal the scalar one bit for bit"
 TEST_CASE("SIMD integration equals the scalar kick and drift bit for bit", "[kernels][simd]") {
   const auto avail = xsimd::available_architectures();
   int checked = 0;
-  for (const bool spatial : {false, true})
+  for (const int pass : {0, 1, 2, 3})
     for (const std::size_t n : {203u, 64u, 5u}) {
+      // one: every particle of one size (one_size()), told to the kernel.
+      const bool spatial = pass & 1, one = pass & 2;
       std::mt19937_64 g(900 + n + spatial);
       std::uniform_real_distribution<double> u(-1.0, 1.0);
       // The 17 arrays of a state and its forces: x z vx vz w r m fx fz t (y vy wx wz fy tx tz).
@@ -542,8 +566,11 @@ TEST_CASE("SIMD integration equals the scalar kick and drift bit for bit", "[ker
         for (int q : {7, 8, 14}) base[q][i] *= 1e-4;  // forces, N
         for (int q : {9, 15, 16}) base[q][i] *= 1e-8; // torques, N m
       }
+      if (one) one_size(base[5], base[6]);
       auto views = [&](std::vector<std::vector<double>>& a) {
-        return integration_views(a, spatial);
+        auto v = integration_views(a, spatial);
+        if (one) v.first.common_radius = a[5][0], v.first.common_mass = a[6][0];
+        return v;
       };
       const Vec2 gravity{0.0, -9.81};
       const double dt = 1e-5;
@@ -559,7 +586,7 @@ TEST_CASE("SIMD integration equals the scalar kick and drift bit for bit", "[ker
           auto [s, f] = views(c);
           run(s, f);
           INFO(name << ", " << n << " particles, spatial " << spatial << ", drift " << drift_too
-                    << ", kicks " << kicks);
+                    << ", kicks " << kicks << (one ? ", one size" : ""));
           for (int q = 0; q < 17; ++q)
             CHECK(std::memcmp(c[q].data(), ref[q].data(), n * sizeof(double)) == 0);
           ++checked;
@@ -586,7 +613,7 @@ TEST_CASE("SIMD integration equals the scalar kick and drift bit for bit", "[ker
         });
       }
     }
-  CHECK(checked >= 36);
+  CHECK(checked >= 72);
 }
 
 TEST_CASE("SIMD integration scans the drifted state as scan_state does", "[kernels][simd]") {
@@ -682,7 +709,9 @@ TEST_CASE("quasi-2D: both faces in one pass equal the face walls one after the o
   const double d = 1e-3, depth = 1.1e-3, dt = 1e-5;
   const Wall front = front_wall(depth), back = back_wall(depth);
   for (const std::size_t n : {203u, 64u, 5u})
-    for (int variant = 0; variant < 8; ++variant) {
+    for (int pass = 0; pass < 16; ++pass) {
+      const int variant = pass % 8;
+      const bool one = pass >= 8; // every sphere of one size, told to the kernel
       Material mat;
       ContactLaw law = mix(mat, mat);
       law.limit_force = variant & 1;
@@ -694,7 +723,7 @@ TEST_CASE("quasi-2D: both faces in one pass equal the face walls one after the o
       // (17..22) and each face's force output (23, 24).
       std::vector<std::vector<double>> base(25, std::vector<double>(n));
       for (std::size_t i = 0; i < n; ++i) {
-        const double r = 0.5 * d * (0.95 + 0.05 * u(g));
+        const double r = one ? 0.5 * d : 0.5 * d * (0.95 + 0.05 * u(g));
         const double pick = u(g);
         const double into = r * (0.002 * u(g));
         double y = (u(g) - 0.5) * (depth - 2 * r) * 0.9; // apart from both
@@ -719,6 +748,7 @@ TEST_CASE("quasi-2D: both faces in one pass equal the face walls one after the o
       auto views = [&](std::vector<std::vector<double>>& a) {
         // x and z are not read by a face; y is.
         ParticleState p{a[15], a[16], a[3], a[2], a[5], a[7], a[8], a[0], a[1], a[4], a[6]};
+        if (one) p.common_radius = a[7][0], p.common_mass = a[8][0];
         ParticleForces f{a[9], a[11], a[13], a[10], a[12], a[14]};
         return Views{p,
                      f,
@@ -737,7 +767,7 @@ TEST_CASE("quasi-2D: both faces in one pass equal the face walls one after the o
         auto c = base;
         auto v = views(c);
         const ContactStats st = run(v);
-        INFO(name << ", " << n << " particles, variant " << variant);
+        INFO(name << ", " << n << " particles, variant " << variant << (one ? ", one size" : ""));
         for (int q = 0; q < 25; ++q)
           CHECK(std::memcmp(c[q].data(), ref[q].data(), n * sizeof(double)) == 0);
         CHECK(st.contacts == rs.contacts);
@@ -767,5 +797,5 @@ TEST_CASE("quasi-2D: both faces in one pass equal the face walls one after the o
       });
       if (n > 100) REQUIRE(rs.contacts > n / 3);
     }
-  CHECK(checked >= 3 * 8 * 2);
+  CHECK(checked >= 3 * 16 * 2);
 }
