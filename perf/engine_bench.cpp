@@ -6,12 +6,17 @@
 //
 //   engine_bench [--min N] [--max N] [--steps-budget PARTICLE_STEPS]
 //                [--kernel both|simd|scalar] [--mixed-ids] [--pair-order auto|list|memory]
-//                [--rebuild-every K] [--rows R]
+//                [--rebuild-every K] [--rows R] [--interleave ROUNDS] [--common-sizes 0|1]
 // --rebuild-every K: a full rebuild of the neighbour lists every K timed steps, as a flowing
 // silo rebuilds (every 20-40 steps in discharge; a bed at rest hardly ever does).
 // --rows R: every bed R rows high and as wide as its size needs (a wider silo, the same
 // column under gravity at every size), instead of a box of aspect about 2, whose column, and
 // so its compression and the swing that follows, grows with the size.
+// --interleave ROUNDS: the SIMD beds of every size built first and stepped in turn, each size a
+// share of its steps per round (the order reversed every other round), so that the machine's
+// swings of speed, which last seconds here, fall on every size alike; each round's ratio of the
+// dearest size to the cheapest is printed. The same steps as without it, in the same order.
+// --common-sizes 0: the kernels gather every radius and mass (WorldConfig::common_sizes).
 //
 // perf/engine_bench.sh runs it with the silo scenes; results in docs/speed.md.
 #include <algorithm>
@@ -19,6 +24,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
@@ -42,7 +48,8 @@ double now() {
 // opening: re-insertion leaves the ids unrelated to the positions, and the pairs' list, in id
 // order, then gathers from anywhere in memory).
 World bed(std::size_t n, bool simd, std::uint64_t seed, bool mixed_ids = false,
-          WorldConfig::PairOrder order = WorldConfig::PairOrder::automatic, std::size_t rows = 0) {
+          WorldConfig::PairOrder order = WorldConfig::PairOrder::automatic, std::size_t rows = 0,
+          bool common_sizes = true) {
   const double d = 1e-3, a = 0.9995 * d, hz = a * std::sqrt(3.0) / 2;
   const std::size_t per_row =
       rows ? std::max<std::size_t>(4, (n + rows - 1) / rows)
@@ -71,6 +78,7 @@ World bed(std::size_t n, bool simd, std::uint64_t seed, bool mixed_ids = false,
   c.skin = 0.1 * d;
   c.simd = simd;
   c.pair_order = order;
+  c.common_sizes = common_sizes;
   return World(std::move(p), walls, c);
 }
 
@@ -104,6 +112,71 @@ Pairs random_pairs(std::size_t pairs) {
   return c;
 }
 
+// The beds of every size stepped in turn (--interleave).
+int interleaved(std::size_t min_n, std::size_t max_n, double budget, int rounds, bool mixed_ids,
+                WorldConfig::PairOrder order, std::size_t rows, std::uint64_t rebuild_every,
+                bool common_sizes) {
+  struct Bed {
+    std::size_t n;
+    std::unique_ptr<World> w;
+    std::uint64_t steps, done = 0;
+    double seconds = 0.0;
+  };
+  std::vector<Bed> beds;
+  for (std::size_t n = min_n; n <= max_n; n *= 10) {
+    Bed b{n,
+          std::unique_ptr<World>(new World(bed(n, true, 3, mixed_ids, order, rows, common_sizes))),
+          std::max<std::uint64_t>(20, std::uint64_t(budget / double(n)))};
+    if (b.w->setup_forces().failed) return 1;
+    for (int k = 0; k < 200; ++k) b.w->step(); // the load first, as below
+    beds.push_back(std::move(b));
+  }
+  std::printf("\n%d rounds; ns per particle-step by size (", rounds);
+  for (const auto& b : beds) std::printf("%s%zu", &b == &beds[0] ? "" : ", ", b.n);
+  std::printf("), and the dearest over the cheapest\n\n");
+  for (int r = 0; r < rounds; ++r) {
+    std::vector<double> ns(beds.size());
+    for (std::size_t q = 0; q < beds.size(); ++q) {
+      Bed& b = beds[r % 2 ? beds.size() - 1 - q : q];
+      const std::uint64_t until = b.steps * std::uint64_t(r + 1) / std::uint64_t(rounds);
+      if (until <= b.done) continue;
+      World& w = *b.w;
+      const std::uint64_t first = b.done;
+      auto before = [&] {
+        if (b.done % 1000 == 999) w.sort_by_cells();
+        if (rebuild_every && b.done % rebuild_every == rebuild_every - 1) w.force_rebuild();
+      };
+      const double t0 = now();
+      before();
+      const StepFailure f = w.steps([&] {
+        if (++b.done == until) return false;
+        before();
+        return true;
+      });
+      const double s = now() - t0;
+      if (f.failed) return std::printf("numerical failure at n = %zu\n", b.n), 1;
+      b.seconds += s;
+      ns[std::size_t(&b - &beds[0])] = 1e9 * s / (double(b.n) * double(b.done - first));
+    }
+    std::printf("round %d:", r + 1);
+    for (double v : ns) std::printf(" %.1f", v);
+    const auto [lo, hi] = std::minmax_element(ns.begin(), ns.end());
+    std::printf("  (%.2fx)\n", *hi / *lo);
+  }
+  std::printf("\n| particles | steps | contacts per particle | ns per particle-step |\n"
+              "|---|---|---|---|\n");
+  double lo = 1e300, hi = 0.0;
+  for (const auto& b : beds) {
+    const double ns = 1e9 * b.seconds / (double(b.n) * double(b.done));
+    lo = std::min(lo, ns), hi = std::max(hi, ns);
+    std::printf("| %zu | %llu | %.2f | %.1f |\n", b.n, (unsigned long long)b.done,
+                double(b.w->contacts()) / double(b.n), ns);
+  }
+  std::printf("\nthe dearest size over the cheapest, all rounds: %.2fx (+-15 %% allows 1.35x)\n",
+              hi / lo);
+  return 0;
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
@@ -113,6 +186,8 @@ int main(int argc, char** argv) {
   bool mixed_ids = false;
   std::uint64_t rebuild_every = 0;
   std::size_t rows = 0;
+  int interleave = 0;
+  bool common_sizes = true;
   auto order = WorldConfig::PairOrder::automatic;
   for (int k = 1; k < argc; ++k) {
     const bool value = k + 1 < argc;
@@ -128,6 +203,11 @@ int main(int argc, char** argv) {
       rebuild_every = std::stoull(argv[++k]);
     else if (value && !std::strcmp(argv[k], "--rows"))
       rows = std::stoul(argv[++k]);
+    else if (value && !std::strcmp(argv[k], "--interleave"))
+      interleave = std::stoi(argv[++k]);
+    else if (value && (!std::strcmp(argv[k + 1], "0") || !std::strcmp(argv[k + 1], "1")) &&
+             !std::strcmp(argv[k], "--common-sizes"))
+      common_sizes = argv[++k][0] == '1';
     else if (value && !std::strcmp(argv[k], "--pair-order") && pair_order_named(argv[k + 1], order))
       ++k;
     else if (value && !std::strcmp(argv[k], "--kernel") &&
@@ -167,13 +247,16 @@ int main(int argc, char** argv) {
                   1e9 * best / double(st.contacts), (unsigned long long)st.contacts, n);
     }
   }
+  if (interleave > 0)
+    return interleaved(min_n, max_n, budget, interleave, mixed_ids, order, rows, rebuild_every,
+                       common_sizes);
   // 2. Cost per particle-step of a bed against its size.
   std::printf("\n| particles | kernel | steps | contacts per particle | particle-steps/s | ns per "
               "particle-step |\n|---|---|---|---|---|---|\n");
   for (std::size_t n = min_n; n <= max_n; n *= 10) {
     for (bool simd : {false, true}) {
       if (kernel != "both" && (kernel == "simd") != simd) continue;
-      World w = bed(n, simd, 3, mixed_ids, order, rows);
+      World w = bed(n, simd, 3, mixed_ids, order, rows, common_sizes);
       if (w.setup_forces().failed) return 1;
       // Let the lattice take its load first (contacts form under gravity), then time.
       const std::uint64_t warm = 200;
