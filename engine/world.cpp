@@ -594,7 +594,7 @@ void World::share_forces(std::size_t t, bool update_shear, bool watching) {
           ? pair_forces_simd(config_.pair_law, state, sh.view(), forces, 0, sh.i.size(), config_.dt,
                              update_shear, own, sh.dense)
           : pair_forces(config_.pair_law, state, sh.view(), forces, config_.dt, update_shear, own);
-  sh.dense = dense_pairs(ps.contacts, sh.i.size());
+  sh.dense = dense_pairs(ps.contacts, sh.i.size(), config_.dense_from);
   merge(range_stats_[t], ps);
   range_walls(t, sh.lo, sh.hi, update_shear);
   if (sh.hi > sh.lo) {
@@ -665,7 +665,7 @@ StepFailure World::compute_forces(bool update_shear, const Scan* scanned, bool s
             ? pair_forces_simd(config_.pair_law, kernel_state(), list, forces, 0, list.i.size(),
                                config_.dt, update_shear, {}, dense_)
             : pair_forces(config_.pair_law, p_.state(), list, forces, config_.dt, update_shear);
-    dense_ = dense_pairs(range_stats_[0].contacts, list.i.size());
+    dense_ = dense_pairs(range_stats_[0].contacts, list.i.size(), config_.dense_from);
     range_walls(0, 0, n, update_shear);
     if (watching) range_watch(0, 0, n);
   } else {

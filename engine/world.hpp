@@ -44,6 +44,9 @@ struct WorldConfig {
   // Where every particle has the same radius and mass, the SIMD kernels take them as constants
   // (ParticleState::common_radius; no bit depends on it).
   bool common_sizes = true;
+  // The share of a list's candidates in contact from which the SIMD law runs in place on every
+  // lane rather than on the contacts gathered first (dense_pairs(); the same bits either way).
+  double dense_from = 0.8;
 };
 
 // The scene's names of the pair orders: "auto", "list", "memory" (false for any other name).

@@ -192,8 +192,8 @@ StateScan integrate_simd(const ParticleState& p, const ParticleForces& f, Vec2 g
   return out;
 }
 
-bool dense_pairs(std::size_t contacts, std::size_t candidates) {
-  return 5 * contacts >= 4 * candidates;
+bool dense_pairs(std::size_t contacts, std::size_t candidates, double from) {
+  return double(contacts) >= from * double(candidates);
 }
 
 std::string simd_arch() {

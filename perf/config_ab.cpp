@@ -6,9 +6,9 @@
 //
 //   config_ab SCENE.toml --a KEY=VALUE --b KEY=VALUE [--steps N] [--block K]
 //
-// Keys: pair_order = auto|list|memory, simd = 0|1, common_sizes = 0|1 (add a key where a new
-// setting needs a measure). The threads are OMP_NUM_THREADS. The scene's sort_every is kept (both
-// worlds sort alike).
+// Keys: pair_order = auto|list|memory, simd = 0|1, common_sizes = 0|1, dense_from = FRACTION
+// (add a key where a new setting needs a measure). The threads are OMP_NUM_THREADS. The scene's
+// sort_every is kept (both worlds sort alike).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -26,7 +26,8 @@ namespace {
   std::fprintf(
       stderr,
       "config_ab: %s\nusage: config_ab SCENE.toml --a KEY=VALUE --b KEY=VALUE "
-      "[--steps N] [--block K]\n  keys: pair_order=auto|list|memory, simd=0|1, common_sizes=0|1\n",
+      "[--steps N] [--block K]\n  keys: pair_order=auto|list|memory, simd=0|1, common_sizes=0|1, "
+      "dense_from=FRACTION\n",
       why.c_str());
   std::exit(2);
 }
@@ -42,6 +43,11 @@ void apply_setting(WorldConfig& c, const std::string& setting) {
   } else if (key == "common_sizes") {
     if (value != "0" && value != "1") usage("common_sizes is 0 or 1, not '" + value + "'");
     c.common_sizes = value == "1";
+  } else if (key == "dense_from") {
+    char* end = nullptr;
+    c.dense_from = std::strtod(value.c_str(), &end);
+    if (value.empty() || *end || !(c.dense_from >= 0.0 && c.dense_from <= 1.0))
+      usage("dense_from is a fraction in [0, 1], not '" + value + "'");
   } else if (key == "simd") {
     if (value != "0" && value != "1") usage("simd is 0 or 1, not '" + value + "'");
     c.simd = value == "1";
