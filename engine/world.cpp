@@ -850,6 +850,11 @@ std::size_t World::add_particle(std::uint32_t id, Vec3 x, Vec3 v, Vec3 w, double
   for (auto& s : wfx_) s.push_back(0.0);
   if (index_of_id_.size() <= id) index_of_id_.resize(std::size_t(id) + 1, 0);
   index_of_id_[id] = std::uint32_t(p_.size() - 1);
+  // The sizes so far: the first particle's, kept while every new one has them.
+  if (p_.size() == 1)
+    measure_sizes();
+  else if (radius != common_radius_ || mass != common_mass_)
+    common_radius_ = common_mass_ = 0.0;
   max_radius_ = std::max(max_radius_, radius);
   force_rebuild_ = true;
   return p_.size() - 1;

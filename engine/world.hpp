@@ -372,7 +372,8 @@ private:
   std::vector<std::uint32_t> index_of_id_;
   std::vector<std::uint64_t> keys_;
   double max_radius_ = 0.0;
-  double common_radius_ = 0.0, common_mass_ = 0.0; // ParticleState's (0: sizes differ)
+  // ParticleState's (0: the sizes differ, or no particle yet); add_particle() keeps them.
+  double common_radius_ = 0.0, common_mass_ = 0.0;
   void measure_sizes();                            // the three above, from p_
   ParticleState kernel_state();                    // p_.state() with the common sizes
   std::uint64_t step_ = 0, contacts_ = 0;

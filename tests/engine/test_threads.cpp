@@ -222,6 +222,36 @@ std::vector<double> placed_after(int threads, bool rebuild, bool spatial,
   return bits(w, spatial);
 }
 
+// A one-size bed onto which four particles are added as the fill adds them (add_particle()),
+// falling onto it; other_size: the second of them of diameter 1.2 d, so that the sizes stop
+// being common. The state after 300 steps on two threads; touched: whether each added particle
+// was slowed by a contact.
+std::vector<double> added_after(bool simd, bool spatial, bool other_size,
+                                std::vector<bool>* touched = nullptr) {
+  use_threads(2);
+  const double d = 1e-3;
+  World w = bed(simd, spatial, 3000, Order::automatic, true);
+  REQUIRE_FALSE(w.setup_forces().failed);
+  double top = 0.0;
+  for (const double z : w.particles().z) top = std::max(top, z);
+  for (std::uint32_t k = 0; k < 4; ++k) {
+    const double r = other_size && k == 1 ? 0.6 * d : 0.5 * d;
+    w.add_particle(3000 + k, {(10.0 + 20.0 * k) * d, 0.0, top + 0.5 * d + r + 0.02 * d},
+                   {0.0, 0.0, -0.5}, {0.0, spatial ? 20.0 : 0.0, 30.0}, r, sphere_mass(r, 2500.0));
+  }
+  for (int s = 0; s < 300; ++s) {
+    const StepFailure f = w.step();
+    INFO(f.what);
+    REQUIRE_FALSE(f.failed);
+  }
+  if (touched) {
+    const auto& p = w.particles();
+    for (std::uint32_t k = 0; k < 4; ++k) // free fall would have reached -0.53 m/s
+      touched->push_back(p.vz[w.index_of(3000 + k)] > -0.52);
+  }
+  return bits(w, spatial);
+}
+
 } // namespace
 
 TEST_CASE("1, 2 and 3 threads and the scalar kernel give the same bits", "[engine][threads]") {
@@ -274,6 +304,23 @@ TEST_CASE("one size for all: the kernels' common radius and mass give the scalar
       CHECK(std::memcmp(scalar.data(), simd.data(), scalar.size() * sizeof(double)) == 0);
     }
   }
+#ifdef _OPENMP
+  omp_set_num_threads(omp_get_num_procs());
+#endif
+}
+
+TEST_CASE("particles added to a one-size world keep the scalar kernel's bits, of one size or "
+          "another",
+          "[engine][threads]") {
+  for (const bool spatial : {false, true})
+    for (const bool other_size : {false, true}) {
+      INFO((spatial ? "quasi-2D" : "planar") << (other_size ? ", one of another size" : ""));
+      std::vector<bool> touched;
+      const auto simd = added_after(true, spatial, other_size, &touched);
+      const auto scalar = added_after(false, spatial, other_size);
+      CHECK(std::memcmp(scalar.data(), simd.data(), scalar.size() * sizeof(double)) == 0);
+      for (const bool t : touched) CHECK(t);
+    }
 #ifdef _OPENMP
   omp_set_num_threads(omp_get_num_procs());
 #endif
