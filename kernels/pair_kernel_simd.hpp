@@ -229,7 +229,7 @@ ContactStats pair_forces_simd(const ContactLaw& law, const ParticleState& p, Pai
 // every candidate a contact; the same speed on the settled bed of the LIGGGHTS comparison, 79 %;
 // the contacts only 10-20 % faster in the silo's discharge, 58 %.) Defined out of line, as
 // everything here: the per-instruction-set files include this header.
-bool dense_pairs(std::size_t contacts, std::size_t candidates, double from = 0.8);
+bool dense_pairs(std::size_t contacts, std::size_t candidates, double from);
 
 // The instruction set pair_forces_simd() uses on this machine: "avx512f", "avx2" or "sse2".
 std::string simd_arch();

@@ -86,8 +86,8 @@ template <class A> inline VecB3<A> where(const Mask<A>& c, const VecB3<A>& a, co
 } // namespace silo
 
 // where() and any_lane() on plain batches must be found by argument-dependent lookup from the
-// contact law's template (kernels/hertz_mindlin.hpp knows nothing of xsimd), so it lives in xsimd's
-// namespace, where the batch types do.
+// contact law's template (kernels/hertz_mindlin.hpp knows nothing of xsimd), so they live in
+// xsimd's namespace, where the batch types do.
 namespace xsimd {
 template <class A>
 inline batch<double, A> where(const batch_bool<double, A>& c, const batch<double, A>& a,

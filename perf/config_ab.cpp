@@ -103,11 +103,16 @@ int main(int argc, char** argv) {
   std::uint64_t done_a = 0, done_b = 0;
   auto run = [&](World& w, std::uint64_t& done) {
     std::uint64_t left = block;
+    // Before step k (from 1), as run_scene() sorts: also where k begins a block.
+    auto sort_due = [&] {
+      if (scene.sort_every && (done + 1) % scene.sort_every == 0) w.sort_by_cells();
+    };
     const auto t0 = std::chrono::steady_clock::now();
+    sort_due();
     const auto f = w.steps([&] {
       ++done;
       if (--left == 0) return false;
-      if (scene.sort_every && (done + 1) % scene.sort_every == 0) w.sort_by_cells();
+      sort_due();
       return true;
     });
     if (f.failed) std::fprintf(stderr, "config_ab: %s\n", f.what.c_str()), std::exit(3);

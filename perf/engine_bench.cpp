@@ -159,9 +159,12 @@ int interleaved(std::size_t min_n, std::size_t max_n, double budget, int rounds,
       ns[std::size_t(&b - &beds[0])] = 1e9 * s / (double(b.n) * double(b.done - first));
     }
     std::printf("round %d:", r + 1);
-    for (double v : ns) std::printf(" %.1f", v);
-    const auto [lo, hi] = std::minmax_element(ns.begin(), ns.end());
-    std::printf("  (%.2fx)\n", *hi / *lo);
+    double lo = 1e300, hi = 0.0; // of the sizes that stepped in this round (0: none)
+    for (double v : ns) {
+      std::printf(v > 0.0 ? " %.1f" : " -", v);
+      if (v > 0.0) lo = std::min(lo, v), hi = std::max(hi, v);
+    }
+    std::printf("  (%.2fx)\n", hi / lo);
   }
   std::printf("\n| particles | steps | contacts per particle | ns per particle-step |\n"
               "|---|---|---|---|\n");
