@@ -357,8 +357,9 @@ void World::rebuild_wall_lists() {
   for_ranges_indexed(p_.size(), [&](std::size_t t, std::size_t b, std::size_t e) {
     for (std::size_t w = 0; w < nw; ++w) {
       auto& part = wall_parts_[t * nw + w];
-      wall_near_list(walls_[w], state.sub(b, e), config_.skin, part, wall_shear(w).sub(b, e),
-                     tracked_force(w, b, e));
+      (config_.simd ? wall_near_list_simd
+                    : wall_near_list)(walls_[w], state.sub(b, e), config_.skin, part,
+                                      wall_shear(w).sub(b, e), tracked_force(w, b, e));
       for (auto& i : part) i += std::uint32_t(b);
     }
   });

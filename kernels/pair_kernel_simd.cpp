@@ -114,6 +114,37 @@ ContactStats wall_forces_simd(const ContactLaw& law, const Wall& wall, const Par
   return stats;
 }
 
+void wall_near_list_simd(const Wall& wall, const ParticleState& p, double reach,
+                         std::vector<std::uint32_t>& near, const ShearView& s,
+                         std::span<double> out_fx) {
+  static auto kernel = xsimd::dispatch<Archs>(NearKernel{});
+  const std::size_t n = p.x.size(), w = simd_width(), full = n - n % w;
+  NearBatchArgs a{};
+  a.x = p.x.data(), a.z = p.z.data(), a.radius = p.radius.data();
+  a.y = p.spatial() ? p.y.data() : nullptr;
+  a.count = full;
+  near.resize(n + w); // room for a batch beyond the last index
+  a.near = near.data();
+  a.sx = s.x.data(), a.sz = s.z.data(), a.sy = s.y.empty() ? nullptr : s.y.data();
+  a.out_fx = out_fx.empty() ? nullptr : out_fx.data();
+  a.kind = wall.kind;
+  a.px = wall.p.x, a.pz = wall.p.z, a.nx = wall.n.x, a.nz = wall.n.z;
+  const Vec2 ab = wall.b - wall.a; // as wall_near_list() computes them
+  a.ax = wall.a.x, a.az = wall.a.z, a.abx = ab.x, a.abz = ab.z, a.ab2 = dot(ab, ab);
+  a.x0 = std::min(wall.a.x, wall.b.x), a.x1 = std::max(wall.a.x, wall.b.x);
+  a.z0 = std::min(wall.a.z, wall.b.z), a.z1 = std::max(wall.a.z, wall.b.z);
+  a.face_y = wall.face_y, a.face_ny = wall.face_ny;
+  a.reach = reach;
+  std::size_t m = full ? kernel(a) : 0;
+  if (full < n) { // the last particles by the scalar list
+    std::vector<std::uint32_t> rest;
+    wall_near_list(wall, p.sub(full, n), reach, rest, s.sub(full, n),
+                   out_fx.empty() ? out_fx : out_fx.subspan(full));
+    for (const std::uint32_t i : rest) near[m++] = i + std::uint32_t(full);
+  }
+  near.resize(m);
+}
+
 FacesBatchArgs faces_args(const Wall& first, const Wall& second, const ParticleState& p,
                           const ShearView& s0, const ShearView& s1, const ParticleForces& f,
                           double dt, bool update_shear, std::span<double> out0,

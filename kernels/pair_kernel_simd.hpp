@@ -75,6 +75,33 @@ WallBatchArgs wall_args(const Wall& wall, const ParticleState& p,
                         const ParticleForces& f, double dt, bool update_shear,
                         std::span<double> out_fx = {}, std::span<double> out_fz = {});
 
+// wall_near_list() in batches, the same list, shear and tracked force (NearKernel): the
+// particles 0 .. count (a batch multiple) against one wall; the indices within reach are
+// written at near (which has room for a batch beyond count), their number returned.
+struct NearBatchArgs {
+  const double *x, *z, *radius;
+  const double* y = nullptr; // a face's only
+  std::size_t count;
+  std::uint32_t* near;
+  double *sx, *sz, *sy = nullptr; // the wall's shear, by particle (sy: quasi-2D)
+  double* out_fx = nullptr;       // null, or this wall's force per particle
+  Wall::Kind kind;
+  double px, pz, nx, nz;        // a plane
+  double ax, az, abx, abz, ab2; // a segment, as wall_args()
+  double x0, x1, z0, z1;        // its box
+  double face_y, face_ny;       // a face
+  double reach;
+};
+
+struct NearKernel {
+  template <class Arch> std::size_t operator()(Arch, const NearBatchArgs& a) const;
+};
+
+// wall_near_list() on the best instruction set: the same list, shear and tracked force.
+void wall_near_list_simd(const Wall& wall, const ParticleState& p, double reach,
+                         std::vector<std::uint32_t>& near, const ShearView& s,
+                         std::span<double> out_fx = {});
+
 // The quasi-2D model's two faces (the front then the back wall, consecutive in the walls'
 // order) against the particles 0 .. count (a batch multiple) in one pass. A sphere touches
 // one face at most (the box is at least as deep as the largest sphere), so the law runs once
@@ -179,6 +206,13 @@ extern template ContactStats WallKernel::operator()<xsimd::avx2>(xsimd::avx2, co
                                                                  const WallBatchArgs&) const;
 extern template ContactStats WallKernel::operator()<xsimd::sse2>(xsimd::sse2, const ContactLaw&,
                                                                  const WallBatchArgs&) const;
+
+extern template std::size_t NearKernel::operator()<xsimd::avx512f>(xsimd::avx512f,
+                                                                   const NearBatchArgs&) const;
+extern template std::size_t NearKernel::operator()<xsimd::avx2>(xsimd::avx2,
+                                                                const NearBatchArgs&) const;
+extern template std::size_t NearKernel::operator()<xsimd::sse2>(xsimd::sse2,
+                                                                const NearBatchArgs&) const;
 
 extern template std::size_t CandidateKernel::operator()<xsimd::avx512f>(xsimd::avx512f,
                                                                         const CandidateArgs&) const;

@@ -715,6 +715,51 @@ ContactStats WallKernel::operator()(Arch, const ContactLaw& law, const WallBatch
                               : wall_batches<Arch, false, K::plane>(law, a);
 }
 
+template <class Arch> std::size_t NearKernel::operator()(Arch, const NearBatchArgs& a) const {
+  // wall_near_list()'s distances and test lane by lane (wall_geometry.hpp): a segment's only
+  // in a batch with a lane that its box test does not rule out.
+  using B = Batch<Arch>;
+  constexpr std::size_t W = B::size;
+  alignas(64) bool in[W];
+  const B zero(0.0), one(1.0), reach(a.reach), inf(std::numeric_limits<double>::infinity());
+  std::size_t m = 0;
+  for (std::size_t i = 0; i < a.count; i += W) {
+    auto get = [&](const double* f) { return B::load_unaligned(f + i); };
+    const B br = get(a.radius);
+    B dist;
+    if (a.kind == Wall::Kind::face) {
+      dist = (get(a.y) - B(a.face_y)) * B(a.face_ny);
+    } else if (a.kind == Wall::Kind::plane) {
+      dist = (get(a.x) - B(a.px)) * B(a.nx) + (get(a.z) - B(a.pz)) * B(a.nz);
+    } else {
+      const B x = get(a.x), z = get(a.z), e = B(2.0) * (br + reach);
+      const auto outside =
+          (x < B(a.x0) - e) || (x > B(a.x1) + e) || (z < B(a.z0) - e) || (z > B(a.z1) + e);
+      const auto sure = outside && (x - x == zero) && (z - z == zero); // (finite: x - x is 0)
+      if (xsimd::all(sure)) {
+        dist = inf;
+      } else {
+        const B ax(a.ax), az(a.az), abx(a.abx), abz(a.abz);
+        B s = ((x - ax) * abx + (z - az) * abz) / B(a.ab2);
+        s = xsimd::select(s < zero, zero, xsimd::select(s > one, one, s));
+        const B dx = x - (ax + s * abx), dz = z - (az + s * abz);
+        dist = xsimd::select(sure, inf, xsimd::sqrt(dx * dx + dz * dz));
+      }
+    }
+    const auto within = !(dist > br + reach);
+    within.store_aligned(in);
+    const unsigned bits = lane_bits(within, in);
+    append_range<W>(a.near + m, std::uint32_t(i), bits, in);
+    m += std::size_t(__builtin_popcount(bits));
+    if (bits == (1u << W) - 1u) continue; // all kept
+    auto keep = [&](double* f) { xsimd::select(within, get(f), zero).store_unaligned(f + i); };
+    keep(a.sx), keep(a.sz);
+    if (a.sy) keep(a.sy);
+    if (a.out_fx) keep(a.out_fx);
+  }
+  return m;
+}
+
 template <class Arch>
 ContactStats FacesKernel::operator()(Arch, const ContactLaw& law, const FacesBatchArgs& a) const {
   using B = Batch<Arch>;

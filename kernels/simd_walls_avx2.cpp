@@ -8,4 +8,5 @@ template ContactStats WallKernel::operator()<xsimd::avx2>(xsimd::avx2, const Con
                                                           const WallBatchArgs&) const;
 template ContactStats FacesKernel::operator()<xsimd::avx2>(xsimd::avx2, const ContactLaw&,
                                                            const FacesBatchArgs&) const;
+template std::size_t NearKernel::operator()<xsimd::avx2>(xsimd::avx2, const NearBatchArgs&) const;
 } // namespace silo

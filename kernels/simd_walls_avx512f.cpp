@@ -8,4 +8,6 @@ template ContactStats WallKernel::operator()<xsimd::avx512f>(xsimd::avx512f, con
                                                              const WallBatchArgs&) const;
 template ContactStats FacesKernel::operator()<xsimd::avx512f>(xsimd::avx512f, const ContactLaw&,
                                                               const FacesBatchArgs&) const;
+template std::size_t NearKernel::operator()<xsimd::avx512f>(xsimd::avx512f,
+                                                            const NearBatchArgs&) const;
 } // namespace silo

@@ -4,11 +4,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <numbers>
 
 #include "collide.hpp"
 #include "contact_kernels.hpp"
+#include "pair_kernel_simd.hpp"
 #include "rng.hpp"
 #include "wall_geometry.hpp"
 
@@ -102,7 +104,8 @@ TEST_CASE("a wall's near list is the particles within reach by wall_contact()", 
   // particles scattered around each wall (more than 20 within a reach of the cut, and others
   // about where the segment's box test takes over), centres behind a plane, a NaN, which stays
   // listed, and infinities. The others' shear and tracked force are zeroed, the listed ones'
-  // kept.
+  // kept. The SIMD list gives the scalar one's results on every instruction set.
+  const auto avail = xsimd::available_architectures();
   const double reach = 1e-4;
   const std::vector<Wall> walls{{Wall::Kind::plane, {0.001, 0.002}, {0.6, 0.8}, {}, {}},
                                 {Wall::Kind::segment, {}, {}, {-0.002, 0.0}, {0.003, 0.0}},
@@ -150,6 +153,58 @@ TEST_CASE("a wall's near list is the particles within reach by wall_contact()", 
                  fx[i] != (in ? 4.0 : 0.0) || (spatial && sy[i] != (in ? 3.0 : 0.0));
       }
       CHECK(wrong == 0);
+      // The SIMD list (NearKernel) on every instruction set, and dispatched: the same list,
+      // shear and tracked force, bit for bit, on all but 3 of the particles (a tail that
+      // fills no batch).
+      const std::size_t nt = n - 3;
+      const ParticleState st = s.sub(0, nt);
+      std::vector<double> rx(nt, 1.0), rz(nt, 2.0), ry(nt, 3.0), rf(nt, 4.0);
+      std::vector<std::uint32_t> ref;
+      wall_near_list(wall, st, reach, ref,
+                     {rx, rz, spatial ? std::span<double>(ry) : std::span<double>{}}, rf);
+      auto same = [&](const char* name, auto list) {
+        std::vector<double> kx(nt, 1.0), kz(nt, 2.0), ky(nt, 3.0), kf(nt, 4.0);
+        std::vector<std::uint32_t> got;
+        list(got, ShearView{kx, kz, spatial ? std::span<double>(ky) : std::span<double>{}},
+             std::span<double>(kf));
+        INFO(name);
+        CHECK(got == ref);
+        CHECK(std::memcmp(kx.data(), rx.data(), 8 * nt) == 0);
+        CHECK(std::memcmp(kz.data(), rz.data(), 8 * nt) == 0);
+        CHECK(std::memcmp(ky.data(), ry.data(), 8 * nt) == 0);
+        CHECK(std::memcmp(kf.data(), rf.data(), 8 * nt) == 0);
+      };
+      auto arch = [&](auto a, const char* name) {
+        using Arch = decltype(a);
+        same(name, [&](std::vector<std::uint32_t>& got, const ShearView& v, std::span<double> f) {
+          // The kernel on the batches, the scalar list on the rest (as wall_near_list_simd()).
+          const std::size_t full = nt - nt % (Arch::alignment() / 8);
+          got.assign(nt + 8, 0u);
+          const Vec2 ab = wall.b - wall.a;
+          NearBatchArgs k{};
+          k.x = st.x.data(), k.z = st.z.data(), k.radius = st.radius.data();
+          k.y = spatial ? st.y.data() : nullptr, k.count = full, k.near = got.data();
+          k.sx = v.x.data(), k.sz = v.z.data(), k.sy = spatial ? v.y.data() : nullptr;
+          k.out_fx = f.data(), k.kind = wall.kind;
+          k.px = wall.p.x, k.pz = wall.p.z, k.nx = wall.n.x, k.nz = wall.n.z;
+          k.ax = wall.a.x, k.az = wall.a.z, k.abx = ab.x, k.abz = ab.z, k.ab2 = dot(ab, ab);
+          k.x0 = std::min(wall.a.x, wall.b.x), k.x1 = std::max(wall.a.x, wall.b.x);
+          k.z0 = std::min(wall.a.z, wall.b.z), k.z1 = std::max(wall.a.z, wall.b.z);
+          k.face_y = wall.face_y, k.face_ny = wall.face_ny, k.reach = reach;
+          std::size_t m = NearKernel{}(Arch{}, k);
+          std::vector<std::uint32_t> rest;
+          wall_near_list(wall, st.sub(full, nt), reach, rest, v.sub(full, nt), f.subspan(full));
+          for (const std::uint32_t i : rest) got[m++] = i + std::uint32_t(full);
+          got.resize(m);
+        });
+      };
+      arch(xsimd::sse2{}, "sse2");
+      if (avail.avx2) arch(xsimd::avx2{}, "avx2");
+      if (avail.avx512f) arch(xsimd::avx512f{}, "avx512f");
+      same("dispatched",
+           [&](std::vector<std::uint32_t>& got, const ShearView& v, std::span<double> f) {
+             wall_near_list_simd(wall, st, reach, got, v, f);
+           });
     }
   }
 }
