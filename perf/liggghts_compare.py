@@ -12,7 +12,15 @@ silo reads a TOML scene with the particles listed; LIGGGHTS reads a data file an
 (perf/liggghts/*.in, written here; the bottom with its outlet is two STL strips). Both use the
 same skin (0.1 d) and write nothing during the run.
 
-    python3 perf/liggghts_compare.py [--build build] [--steps 4000] [--out runs/compare]
+The machines this runs on are shared, and their speed moves by up to a factor of two within
+seconds. So each scene runs in rounds (--rounds, default 3): silo k times, LIGGGHTS once, silo
+k times again, with k chosen from a first pair of runs (not counted) so that silo's runs in a
+round last about as long as LIGGGHTS' one; the round's ratio is silo's particle-steps over its
+total time against LIGGGHTS', and the table gives the median of the rounds' ratios with their
+range. silo's time is its whole run (reading the scene, building the world, writing two
+frames); LIGGGHTS' is its loop time only.
+
+    python3 perf/liggghts_compare.py [--build build] [--steps 4000] [--rounds 3] [--out runs/compare]
     python3 perf/liggghts_compare.py --model quasi2d [--packing FILE] --out runs/compare_q2d
     python3 perf/liggghts_compare.py --skin 0.1,0.2,0.3,0.4   (skins in d)
 
@@ -137,11 +145,48 @@ run {steps}
 """)
 
 
+def run_silo(build, scene, out):
+    """One silo run: (particle-steps, seconds)."""
+    r = sh(f"OMP_NUM_THREADS=1 {build}/engine/silo_run {scene} --out {out}")
+    m = re.search(r"silo_run: (\d+) steps, \d+ frames -> .* \(([0-9.e+-]+) s, ", r.stdout)
+    particles = int(re.search(r", (\d+) particles,", r.stdout).group(1))
+    return int(m.group(1)) * particles, float(m.group(2))
+
+
+def run_liggghts(kind, deck_dir):
+    """One LIGGGHTS run: (particle-steps, loop seconds)."""
+    r = sh(f"liggghts -in {kind}.in -log none -echo none", cwd=deck_dir)
+    m = re.search(r"Loop time of ([0-9.e+-]+) on 1 procs for (\d+) steps with (\d+) atoms", r.stdout)
+    return int(m.group(2)) * int(m.group(3)), float(m.group(1))
+
+
+def median(v):
+    v = sorted(v)
+    return 0.5 * (v[(len(v) - 1) // 2] + v[len(v) // 2])
+
+
+def rounds(build, scene, out, kind, deck_dir, n):
+    """n rounds of silo k times, LIGGGHTS once, silo k times: per round (silo rate, LIGGGHTS
+    rate), k from a first pair of runs that is not counted."""
+    ps, ts = run_silo(build, scene, out)
+    pl, tl = run_liggghts(kind, deck_dir)
+    k = max(1, round(tl / (2 * ts)))
+    res = []
+    for _ in range(n):
+        runs = [run_silo(build, scene, out) for _ in range(k)]
+        lig = run_liggghts(kind, deck_dir)
+        runs += [run_silo(build, scene, out) for _ in range(k)]
+        silo_rate = sum(p for p, _ in runs) / sum(t for _, t in runs)
+        res.append((silo_rate, lig[0] / lig[1]))
+    return res, k
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--build", default="build")
     ap.add_argument("--steps", type=int, default=4000)
     ap.add_argument("--out", default="runs/compare")
+    ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--model", default="planar", choices=["planar", "quasi2d"])
     ap.add_argument("--packing", default="")
     ap.add_argument("--skin", default="0.1",
@@ -149,34 +194,38 @@ def main():
                          "the table adds each one's fastest (silo's trajectory does not depend "
                          "on the skin)")
     args = ap.parse_args()
+    if args.rounds < 1:
+        sys.exit(f"liggghts_compare.py: --rounds is {args.rounds}; it must be at least 1")
     skins = [float(v) for v in args.skin.split(",")]
     rows = settled_packing(args.build, args.out, args.model, args.packing)
     deck_dir = os.path.join(os.path.dirname(os.path.abspath(__file__)), "liggghts",
                             "" if args.model == "planar" else "quasi2d")
     os.makedirs(deck_dir, exist_ok=True)
     print(f"{len(rows)} particles, {args.steps} steps, one thread each, model {args.model}\n")
-    print("| scene | skin (d) | silo (particle-steps/s) | LIGGGHTS 3.8 (particle-steps/s) | ratio |")
-    print("|---|---|---|---|---|")
+    print(f"{args.rounds} rounds; rates: the median of the rounds (their range)\n")
+    print("| scene | skin (d) | silo (particle-steps/s) | LIGGGHTS 3.8 (particle-steps/s) | "
+          "ratio, median | ratio per round | silo runs per side |")
+    print("|---|---|---|---|---|---|---|")
     for kind in ("bed", "discharge"):
         best = [None, None]  # (rate, skin) of silo and of LIGGGHTS
         for skin in skins:
             scene = os.path.join(args.out, f"{kind}.toml")
             silo_scene(rows, kind, args.steps, scene, args.model, skin)
-            r = sh(f"OMP_NUM_THREADS=1 {args.build}/engine/silo_run {scene} --out {args.out}/{kind}.bin")
-            silo_rate = float(re.search(r"([0-9.e+]+) particle-steps/s", r.stdout).group(1))
             liggghts_case(rows, kind, args.steps, deck_dir, args.model, skin)
-            r = sh(f"liggghts -in {kind}.in -log none -echo none", cwd=deck_dir)
-            m = re.search(r"Loop time of ([0-9.e+-]+) on 1 procs for (\d+) steps with (\d+) atoms", r.stdout)
-            loop, nsteps, atoms = float(m.group(1)), int(m.group(2)), int(m.group(3))
-            lig_rate = nsteps * atoms / loop
-            print(f"| {kind} | {skin:g} | {silo_rate:.3g} | {lig_rate:.3g} | {silo_rate / lig_rate:.2f} |")
-            for k, rate in enumerate((silo_rate, lig_rate)):
-                if best[k] is None or rate > best[k][0]:
-                    best[k] = (rate, skin)
+            res, k = rounds(args.build, scene, f"{args.out}/{kind}.bin", kind, deck_dir, args.rounds)
+            silo_rate, lig_rate = median([r[0] for r in res]), median([r[1] for r in res])
+            ratios = [s_ / l_ for s_, l_ in res]
+            print(f"| {kind} | {skin:g} | {silo_rate:.3g} ({min(r[0] for r in res):.3g}-"
+                  f"{max(r[0] for r in res):.3g}) | {lig_rate:.3g} ({min(r[1] for r in res):.3g}-"
+                  f"{max(r[1] for r in res):.3g}) | {median(ratios):.2f} | "
+                  f"{', '.join(f'{x:.2f}' for x in ratios)} | {k} |")
+            for j, rate in enumerate((silo_rate, lig_rate)):
+                if best[j] is None or rate > best[j][0]:
+                    best[j] = (rate, skin)
         if len(skins) > 1:
             (sr, ss), (lr, ls) = best
             print(f"| {kind}, each at its fastest | {ss:g} and {ls:g} | {sr:.3g} | {lr:.3g} | "
-                  f"{sr / lr:.2f} |")
+                  f"{sr / lr:.2f} | | |")
         if skins[-1] != 0.1:  # the committed scene and deck keep a skin of 0.1 d
             silo_scene(rows, kind, args.steps, os.path.join(args.out, f"{kind}.toml"), args.model)
             liggghts_case(rows, kind, args.steps, deck_dir, args.model)
