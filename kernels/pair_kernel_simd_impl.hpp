@@ -37,6 +37,39 @@ inline B lanes(const double* f, const std::uint32_t* q, std::index_sequence<L...
 
 // The lanes' deepest overlaps (a batch maximum) joined to the statistics' maximum, as
 // merge() joins two maxima.
+// Whether a particle of pi[0 .. W] or pj[0 .. W] lies outside [begin, begin + span): one
+// unsigned comparison per lane, in vector registers on AVX-512 and AVX2.
+template <std::size_t W>
+inline bool foreign(const std::uint32_t* pi, const std::uint32_t* pj, std::uint32_t begin,
+                    std::uint32_t span) {
+#if defined(__AVX512F__)
+  if constexpr (W == 8) {
+    const __m512i b = _mm512_set1_epi32(int(begin)), s = _mm512_set1_epi32(int(span));
+    const __m512i v = _mm512_inserti64x4(
+        _mm512_castsi256_si512(_mm256_loadu_si256((const __m256i*)pi)),
+        _mm256_loadu_si256((const __m256i*)pj), 1); // pi in the low 8 lanes, pj in the high
+    return _mm512_cmpge_epu32_mask(_mm512_sub_epi32(v, b), s) != 0;
+  }
+#endif
+#if defined(__AVX2__)
+  if constexpr (W == 4) {
+    // Unsigned x >= s as signed (x ^ 2^31) > (s - 1) ^ 2^31, for s > 0 (an empty range owns
+    // nothing: every lane foreign).
+    if (span == 0) return true;
+    const __m256i flip = _mm256_set1_epi32(INT32_MIN), b = _mm256_set1_epi32(int(begin));
+    const __m256i lim = _mm256_xor_si256(_mm256_set1_epi32(int(span - 1)), flip);
+    const __m256i v =
+        _mm256_inserti128_si256(_mm256_castsi128_si256(_mm_loadu_si128((const __m128i*)pi)),
+                                _mm_loadu_si128((const __m128i*)pj), 1);
+    const __m256i x = _mm256_xor_si256(_mm256_sub_epi32(v, b), flip);
+    return _mm256_movemask_epi8(_mm256_cmpgt_epi32(x, lim)) != 0;
+  }
+#endif
+  bool out = false;
+  for (std::size_t l = 0; l < W; ++l) out |= (pi[l] - begin >= span) | (pj[l] - begin >= span);
+  return out;
+}
+
 template <class B> inline void join_deepest(ContactStats& stats, const B& deepest) {
   alignas(64) double lane[B::size];
   deepest.store_aligned(lane);
@@ -341,9 +374,7 @@ add_lanes(const PairBatchArgs& a, const std::uint32_t* pi, const std::uint32_t* 
     a.t[j] += otj[l];
   };
   bool mixed = false; // a particle of another owner in the batch
-  if constexpr (Owners)
-    for (std::size_t l = 0; l < W; ++l)
-      mixed |= (pi[l] - a.own_begin >= a.own_span) | (pj[l] - a.own_begin >= a.own_span);
+  if constexpr (Owners) mixed = foreign<W>(pi, pj, a.own_begin, a.own_span);
   if (!mixed) {
     for (std::size_t l = 0; l < valid; ++l) add_i(l), add_j(l);
   } else {

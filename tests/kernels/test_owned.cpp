@@ -3,7 +3,8 @@
 // Against the one-pass kernel over the whole list, on a compressed cluster where every
 // particle has several contacts: the same force bits for every particle, the same shear in
 // every copy of a pair, every contact counted once and the same deepest overlap, for the
-// scalar and the SIMD kernels, with owners of uneven sizes.
+// scalar and the SIMD kernels (dispatched, and each instruction set's), with owners of uneven
+// sizes.
 #include <catch2/catch.hpp>
 
 #include <algorithm>
@@ -70,6 +71,24 @@ Cluster make_cluster(std::uint64_t seed) {
   return c;
 }
 
+// An owner's pairs by the kernel of one instruction set (the batches, then the last pairs by
+// the scalar code).
+template <class Arch>
+ContactStats by_arch(const ContactLaw& law, Cluster& c, const PairListView& list,
+                     const ParticleForces& f, double dt, Owned own, bool dense) {
+  const std::size_t n = list.i.size(), full = n - n % (Arch::alignment() / sizeof(double));
+  PairBatchArgs a{};
+  a.x = c.x.data(), a.z = c.z.data(), a.vx = c.vx.data(), a.vz = c.vz.data(), a.w = c.w.data();
+  a.radius = c.r.data(), a.mass = c.m.data();
+  a.i = list.i.data(), a.j = list.j.data(), a.sx = list.sx.data(), a.sz = list.sz.data();
+  a.fx = f.fx.data(), a.fz = f.fz.data(), a.t = f.t.data();
+  a.begin = 0, a.pairs = full, a.dt = dt, a.update_shear = true, a.dense = dense;
+  a.own_begin = own.begin, a.own_span = own.end - own.begin;
+  ContactStats st = PairKernel{}(Arch{}, law, a);
+  merge(st, pair_forces(law, c.state(), list.subrange(full, n), f, dt, true, own));
+  return st;
+}
+
 } // namespace
 
 TEST_CASE("owned ranges: each particle's pair forces bit for bit those of one pass",
@@ -78,6 +97,7 @@ TEST_CASE("owned ranges: each particle's pair forces bit for bit those of one pa
   const std::size_t n = base.x.size();
   const ContactLaw law = mix(Material{}, Material{});
   const double dt = 1e-5;
+  const auto avail = xsimd::available_architectures();
   // The reference: one pass over the whole list.
   Cluster ref = base;
   std::vector<double> fx(n, 0.0), fz(n, 0.0), t(n, 0.0);
@@ -87,8 +107,12 @@ TEST_CASE("owned ranges: each particle's pair forces bit for bit those of one pa
   for (const std::vector<std::uint32_t>& cuts :
        {std::vector<std::uint32_t>{0, 250, 500}, std::vector<std::uint32_t>{0, 37, 300, 500},
         std::vector<std::uint32_t>{0, 1, 499, 500}})
-    for (const int mode : {0, 1, 2}) { // scalar; SIMD, the contacts gathered first; in place
-      const bool simd = mode > 0;
+    for (int mode = 0; mode < 9; ++mode) {
+      // 0 scalar; 1, 2 SIMD dispatched, the contacts gathered first or in place; 3-8 the
+      // kernel of each instruction set (sse2, avx2, avx512f), gathered first or in place.
+      const int arch = mode < 3 ? -1 : (mode - 3) / 2;
+      const bool simd = mode > 0, dense = mode == 2 || (mode > 2 && (mode - 3) % 2 == 1);
+      if ((arch == 1 && !avail.avx2) || (arch == 2 && !avail.avx512f)) continue;
       Cluster c = base;
       std::vector<double> gx(n, 0.0), gz(n, 0.0), gt(n, 0.0);
       ContactStats total;
@@ -106,14 +130,26 @@ TEST_CASE("owned ranges: each particle's pair forces bit for bit those of one pa
         copies += si.size();
         const PairListView list{si, sj, ssx, ssz};
         const ParticleForces f{gx, gz, gt};
-        merge(total, simd ? pair_forces_simd(law, c.state(), list, f, 0, si.size(), dt, true, own,
-                                             mode == 2)
-                          : pair_forces(law, c.state(), list, f, dt, true, own));
+        ContactStats st;
+        if (arch == 0)
+          st = by_arch<xsimd::sse2>(law, c, list, f, dt, own, dense);
+        else if (arch == 1)
+          st = by_arch<xsimd::avx2>(law, c, list, f, dt, own, dense);
+        else if (arch == 2)
+          st = by_arch<xsimd::avx512f>(law, c, list, f, dt, own, dense);
+        else
+          st = simd ? pair_forces_simd(law, c.state(), list, f, 0, si.size(), dt, true, own, dense)
+                    : pair_forces(law, c.state(), list, f, dt, true, own);
+        merge(total, st);
         for (std::size_t k = 0; k < si.size(); ++k)
           shear_same = shear_same && std::memcmp(&ssx[k], &ref.sx[at[k]], 8) == 0 &&
                        std::memcmp(&ssz[k], &ref.sz[at[k]], 8) == 0;
       }
-      INFO((simd ? (mode == 2 ? "SIMD in place" : "SIMD") : "scalar")
+      INFO((simd ? (dense ? "SIMD in place" : "SIMD") : "scalar")
+           << (arch == 0   ? " sse2"
+               : arch == 1 ? " avx2"
+               : arch == 2 ? " avx512f"
+                           : "")
            << ", " << cuts.size() - 1 << " owners, first cut " << cuts[1]);
       CHECK(copies > c.i.size()); // pairs across owners ran in both
       CHECK(std::memcmp(gx.data(), fx.data(), n * 8) == 0);
