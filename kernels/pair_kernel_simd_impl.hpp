@@ -358,7 +358,7 @@ add_lanes(const PairBatchArgs& a, const std::uint32_t* pi, const std::uint32_t* 
   deepest =
       xsimd::max(deepest, keep(a.common_radius > 0.0 ? r.delta : r.delta / xsimd::min(bri, brj)));
   if constexpr (Masked)
-    for (std::size_t l = 0; l < W; ++l) stats.contacts += in[l];
+    stats.contacts += std::size_t(__builtin_popcount(lane_bits(touching, in)));
   else
     stats.contacts += valid;
   auto add_i = [&](std::size_t l) {
@@ -853,7 +853,7 @@ ContactStats FacesKernel::operator()(Arch, const ContactLaw& law, const FacesBat
     add(a.fx, c.force.x), add(a.fz, c.force.z), add(a.fy, c.force.y);
     add(a.tx, torque.x), add(a.t, torque.y), add(a.tz, torque.z);
     t.store_aligned(in);
-    for (std::size_t l = 0; l < W; ++l) stats.contacts += in[l];
+    stats.contacts += std::size_t(__builtin_popcount(lane_bits(t, in)));
     // Finite and positive; with a common radius the deepest overlap, divided once at the end
     // (add_lanes()).
     deepest = xsimd::max(deepest, xsimd::select(t, common ? delta : delta / br, zero));
