@@ -17,7 +17,8 @@ seconds. So each scene runs in rounds (--rounds, default 3): silo k times, LIGGG
 k times again, with k chosen from a first pair of runs (not counted) so that silo's runs in a
 round last about as long as LIGGGHTS' one; the round's ratio is silo's particle-steps over its
 total time against LIGGGHTS', and the table gives the median of the rounds' ratios with their
-range. silo's time is its whole run (reading the scene, building the world, writing two
+range, and each engine's best round (its least disturbed stretch of about the same length: the
+machine's slow spells slow the two engines by different factors). silo's time is its whole run (reading the scene, building the world, writing two
 frames); LIGGGHTS' is its loop time only.
 
     python3 perf/liggghts_compare.py [--build build] [--steps 4000] [--rounds 3] [--out runs/compare]
@@ -219,6 +220,9 @@ def main():
                   f"{max(r[0] for r in res):.3g}) | {lig_rate:.3g} ({min(r[1] for r in res):.3g}-"
                   f"{max(r[1] for r in res):.3g}) | {median(ratios):.2f} | "
                   f"{', '.join(f'{x:.2f}' for x in ratios)} | {k} |")
+            bs, bl = max(r[0] for r in res), max(r[1] for r in res)
+            print(f"| {kind}, each at its best round | {skin:g} | {bs:.3g} | {bl:.3g} | "
+                  f"{bs / bl:.2f} | | |")
             for j, rate in enumerate((silo_rate, lig_rate)):
                 if best[j] is None or rate > best[j][0]:
                     best[j] = (rate, skin)
