@@ -188,7 +188,7 @@ int main(int argc, char** argv) {
     const double rate = r.wall_seconds > 0
                             ? double(r.steps) * double(scene.particles.size()) / r.wall_seconds
                             : 0.0;
-    std::printf("silo_run: %llu steps, %llu frames -> %s (%.3g s, %.3g particle-steps/s)\n",
+    std::printf("silo_run: %llu steps, %llu frames -> %s (%.4g s, %.3g particle-steps/s)\n",
                 (unsigned long long)r.steps, (unsigned long long)r.frames, scene.trajectory.c_str(),
                 r.wall_seconds, rate);
     if (r.exit_code != silo::exit_ok)

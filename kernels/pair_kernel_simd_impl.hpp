@@ -35,8 +35,6 @@ inline B lanes(const double* f, const std::uint32_t* q, std::index_sequence<L...
   }
 }
 
-// The lanes' deepest overlaps (a batch maximum) joined to the statistics' maximum, as
-// merge() joins two maxima.
 // Whether a particle of pi[0 .. W] or pj[0 .. W] lies outside [begin, begin + span): one
 // unsigned comparison per lane, in vector registers on AVX-512 and AVX2.
 template <std::size_t W>
@@ -70,6 +68,8 @@ inline bool foreign(const std::uint32_t* pi, const std::uint32_t* pj, std::uint3
   return out;
 }
 
+// The lanes' deepest overlaps (a batch maximum) joined to the statistics' maximum, as
+// merge() joins two maxima.
 template <class B> inline void join_deepest(ContactStats& stats, const B& deepest) {
   alignas(64) double lane[B::size];
   deepest.store_aligned(lane);

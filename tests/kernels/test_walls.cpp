@@ -155,56 +155,60 @@ TEST_CASE("a wall's near list is the particles within reach by wall_contact()", 
       CHECK(wrong == 0);
       // The SIMD list (NearKernel) on every instruction set, and dispatched: the same list,
       // shear and tracked force, bit for bit, on all but 3 of the particles (a tail that
-      // fills no batch).
+      // fills no batch), with the wall's force tracked and without.
       const std::size_t nt = n - 3;
       const ParticleState st = s.sub(0, nt);
-      std::vector<double> rx(nt, 1.0), rz(nt, 2.0), ry(nt, 3.0), rf(nt, 4.0);
-      std::vector<std::uint32_t> ref;
-      wall_near_list(wall, st, reach, ref,
-                     {rx, rz, spatial ? std::span<double>(ry) : std::span<double>{}}, rf);
-      auto same = [&](const char* name, auto list) {
-        std::vector<double> kx(nt, 1.0), kz(nt, 2.0), ky(nt, 3.0), kf(nt, 4.0);
-        std::vector<std::uint32_t> got;
-        list(got, ShearView{kx, kz, spatial ? std::span<double>(ky) : std::span<double>{}},
-             std::span<double>(kf));
-        INFO(name);
-        CHECK(got == ref);
-        CHECK(std::memcmp(kx.data(), rx.data(), 8 * nt) == 0);
-        CHECK(std::memcmp(kz.data(), rz.data(), 8 * nt) == 0);
-        CHECK(std::memcmp(ky.data(), ry.data(), 8 * nt) == 0);
-        CHECK(std::memcmp(kf.data(), rf.data(), 8 * nt) == 0);
-      };
-      auto arch = [&](auto a, const char* name) {
-        using Arch = decltype(a);
-        same(name, [&](std::vector<std::uint32_t>& got, const ShearView& v, std::span<double> f) {
-          // The kernel on the batches, the scalar list on the rest (as wall_near_list_simd()).
-          const std::size_t full = nt - nt % (Arch::alignment() / 8);
-          got.assign(nt + 8, 0u);
-          const Vec2 ab = wall.b - wall.a;
-          NearBatchArgs k{};
-          k.x = st.x.data(), k.z = st.z.data(), k.radius = st.radius.data();
-          k.y = spatial ? st.y.data() : nullptr, k.count = full, k.near = got.data();
-          k.sx = v.x.data(), k.sz = v.z.data(), k.sy = spatial ? v.y.data() : nullptr;
-          k.out_fx = f.data(), k.kind = wall.kind;
-          k.px = wall.p.x, k.pz = wall.p.z, k.nx = wall.n.x, k.nz = wall.n.z;
-          k.ax = wall.a.x, k.az = wall.a.z, k.abx = ab.x, k.abz = ab.z, k.ab2 = dot(ab, ab);
-          k.x0 = std::min(wall.a.x, wall.b.x), k.x1 = std::max(wall.a.x, wall.b.x);
-          k.z0 = std::min(wall.a.z, wall.b.z), k.z1 = std::max(wall.a.z, wall.b.z);
-          k.face_y = wall.face_y, k.face_ny = wall.face_ny, k.reach = reach;
-          std::size_t m = NearKernel{}(Arch{}, k);
-          std::vector<std::uint32_t> rest;
-          wall_near_list(wall, st.sub(full, nt), reach, rest, v.sub(full, nt), f.subspan(full));
-          for (const std::uint32_t i : rest) got[m++] = i + std::uint32_t(full);
-          got.resize(m);
-        });
-      };
-      arch(xsimd::sse2{}, "sse2");
-      if (avail.avx2) arch(xsimd::avx2{}, "avx2");
-      if (avail.avx512f) arch(xsimd::avx512f{}, "avx512f");
-      same("dispatched",
-           [&](std::vector<std::uint32_t>& got, const ShearView& v, std::span<double> f) {
-             wall_near_list_simd(wall, st, reach, got, v, f);
-           });
+      for (const bool tracked : {true, false}) {
+        std::vector<double> rx(nt, 1.0), rz(nt, 2.0), ry(nt, 3.0), rf(nt, 4.0);
+        std::vector<std::uint32_t> ref;
+        wall_near_list(wall, st, reach, ref,
+                       {rx, rz, spatial ? std::span<double>(ry) : std::span<double>{}},
+                       tracked ? std::span<double>(rf) : std::span<double>{});
+        auto same = [&](const char* name, auto list) {
+          std::vector<double> kx(nt, 1.0), kz(nt, 2.0), ky(nt, 3.0), kf(nt, 4.0);
+          std::vector<std::uint32_t> got;
+          list(got, ShearView{kx, kz, spatial ? std::span<double>(ky) : std::span<double>{}},
+               tracked ? std::span<double>(kf) : std::span<double>{});
+          INFO(name << (tracked ? ", tracked" : ", untracked"));
+          CHECK(got == ref);
+          CHECK(std::memcmp(kx.data(), rx.data(), 8 * nt) == 0);
+          CHECK(std::memcmp(kz.data(), rz.data(), 8 * nt) == 0);
+          CHECK(std::memcmp(ky.data(), ry.data(), 8 * nt) == 0);
+          CHECK(std::memcmp(kf.data(), rf.data(), 8 * nt) == 0);
+        };
+        auto arch = [&](auto a, const char* name) {
+          using Arch = decltype(a);
+          same(name, [&](std::vector<std::uint32_t>& got, const ShearView& v, std::span<double> f) {
+            // The kernel on the batches, the scalar list on the rest (as wall_near_list_simd()).
+            const std::size_t full = nt - nt % (Arch::alignment() / 8);
+            got.assign(nt + 8, 0u);
+            const Vec2 ab = wall.b - wall.a;
+            NearBatchArgs k{};
+            k.x = st.x.data(), k.z = st.z.data(), k.radius = st.radius.data();
+            k.y = spatial ? st.y.data() : nullptr, k.count = full, k.near = got.data();
+            k.sx = v.x.data(), k.sz = v.z.data(), k.sy = spatial ? v.y.data() : nullptr;
+            k.out_fx = f.empty() ? nullptr : f.data(), k.kind = wall.kind;
+            k.px = wall.p.x, k.pz = wall.p.z, k.nx = wall.n.x, k.nz = wall.n.z;
+            k.ax = wall.a.x, k.az = wall.a.z, k.abx = ab.x, k.abz = ab.z, k.ab2 = dot(ab, ab);
+            k.x0 = std::min(wall.a.x, wall.b.x), k.x1 = std::max(wall.a.x, wall.b.x);
+            k.z0 = std::min(wall.a.z, wall.b.z), k.z1 = std::max(wall.a.z, wall.b.z);
+            k.face_y = wall.face_y, k.face_ny = wall.face_ny, k.reach = reach;
+            std::size_t m = NearKernel{}(Arch{}, k);
+            std::vector<std::uint32_t> rest;
+            wall_near_list(wall, st.sub(full, nt), reach, rest, v.sub(full, nt),
+                           f.empty() ? f : f.subspan(full));
+            for (const std::uint32_t i : rest) got[m++] = i + std::uint32_t(full);
+            got.resize(m);
+          });
+        };
+        arch(xsimd::sse2{}, "sse2");
+        if (avail.avx2) arch(xsimd::avx2{}, "avx2");
+        if (avail.avx512f) arch(xsimd::avx512f{}, "avx512f");
+        same("dispatched",
+             [&](std::vector<std::uint32_t>& got, const ShearView& v, std::span<double> f) {
+               wall_near_list_simd(wall, st, reach, got, v, f);
+             });
+      }
     }
   }
 }
