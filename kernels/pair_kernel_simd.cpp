@@ -114,17 +114,13 @@ ContactStats wall_forces_simd(const ContactLaw& law, const Wall& wall, const Par
   return stats;
 }
 
-void wall_near_list_simd(const Wall& wall, const ParticleState& p, double reach,
-                         std::vector<std::uint32_t>& near, const ShearView& s,
-                         std::span<double> out_fx) {
-  static auto kernel = xsimd::dispatch<Archs>(NearKernel{});
-  const std::size_t n = p.x.size(), w = simd_width(), full = n - n % w;
+NearBatchArgs near_args(const Wall& wall, const ParticleState& p, double reach, std::uint32_t* near,
+                        const ShearView& s, std::span<double> out_fx) {
   NearBatchArgs a{};
   a.x = p.x.data(), a.z = p.z.data(), a.radius = p.radius.data();
   a.y = p.spatial() ? p.y.data() : nullptr;
-  a.count = full;
-  near.resize(n + w); // room for a batch beyond the last index
-  a.near = near.data();
+  a.count = p.x.size();
+  a.near = near;
   a.sx = s.x.data(), a.sz = s.z.data(), a.sy = s.y.empty() ? nullptr : s.y.data();
   a.out_fx = out_fx.empty() ? nullptr : out_fx.data();
   a.kind = wall.kind;
@@ -135,6 +131,17 @@ void wall_near_list_simd(const Wall& wall, const ParticleState& p, double reach,
   a.z0 = std::min(wall.a.z, wall.b.z), a.z1 = std::max(wall.a.z, wall.b.z);
   a.face_y = wall.face_y, a.face_ny = wall.face_ny;
   a.reach = reach;
+  return a;
+}
+
+void wall_near_list_simd(const Wall& wall, const ParticleState& p, double reach,
+                         std::vector<std::uint32_t>& near, const ShearView& s,
+                         std::span<double> out_fx) {
+  static auto kernel = xsimd::dispatch<Archs>(NearKernel{});
+  const std::size_t n = p.x.size(), w = simd_width(), full = n - n % w;
+  near.resize(n + w); // room for a batch beyond the last index
+  NearBatchArgs a = near_args(wall, p, reach, near.data(), s, out_fx);
+  a.count = full;
   std::size_t m = full ? kernel(a) : 0;
   if (full < n) { // the last particles by the scalar list
     std::vector<std::uint32_t> rest;

@@ -97,6 +97,11 @@ struct NearKernel {
   template <class Arch> std::size_t operator()(Arch, const NearBatchArgs& a) const;
 };
 
+// The arguments for a wall against every particle of p (count: all of them; a kernel call
+// needs a batch multiple), the indices written at near.
+NearBatchArgs near_args(const Wall& wall, const ParticleState& p, double reach, std::uint32_t* near,
+                        const ShearView& s, std::span<double> out_fx = {});
+
 // wall_near_list() on the best instruction set: the same list, shear and tracked force.
 void wall_near_list_simd(const Wall& wall, const ParticleState& p, double reach,
                          std::vector<std::uint32_t>& near, const ShearView& s,

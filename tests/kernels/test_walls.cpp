@@ -182,17 +182,8 @@ TEST_CASE("a wall's near list is the particles within reach by wall_contact()", 
             // The kernel on the batches, the scalar list on the rest (as wall_near_list_simd()).
             const std::size_t full = nt - nt % (Arch::alignment() / 8);
             got.assign(nt + 8, 0u);
-            const Vec2 ab = wall.b - wall.a;
-            NearBatchArgs k{};
-            k.x = st.x.data(), k.z = st.z.data(), k.radius = st.radius.data();
-            k.y = spatial ? st.y.data() : nullptr, k.count = full, k.near = got.data();
-            k.sx = v.x.data(), k.sz = v.z.data(), k.sy = spatial ? v.y.data() : nullptr;
-            k.out_fx = f.empty() ? nullptr : f.data(), k.kind = wall.kind;
-            k.px = wall.p.x, k.pz = wall.p.z, k.nx = wall.n.x, k.nz = wall.n.z;
-            k.ax = wall.a.x, k.az = wall.a.z, k.abx = ab.x, k.abz = ab.z, k.ab2 = dot(ab, ab);
-            k.x0 = std::min(wall.a.x, wall.b.x), k.x1 = std::max(wall.a.x, wall.b.x);
-            k.z0 = std::min(wall.a.z, wall.b.z), k.z1 = std::max(wall.a.z, wall.b.z);
-            k.face_y = wall.face_y, k.face_ny = wall.face_ny, k.reach = reach;
+            NearBatchArgs k = near_args(wall, st, reach, got.data(), v, f);
+            k.count = full;
             std::size_t m = NearKernel{}(Arch{}, k);
             std::vector<std::uint32_t> rest;
             wall_near_list(wall, st.sub(full, nt), reach, rest, v.sub(full, nt),
