@@ -18,8 +18,9 @@ k times again, with k chosen from a first pair of runs (not counted) so that sil
 round last about as long as LIGGGHTS' one; the round's ratio is silo's particle-steps over its
 total time against LIGGGHTS', and the table gives the median of the rounds' ratios with their
 range, and each engine's best round (its least disturbed stretch of about the same length: the
-machine's slow spells slow the two engines by different factors). silo's time is its whole run (reading the scene, building the world, writing two
-frames); LIGGGHTS' is its loop time only.
+machine's slow spells slow the two engines by different factors). silo's time is its whole
+run (reading the scene, building the world, writing two frames); LIGGGHTS' is its loop time
+only.
 
     python3 perf/liggghts_compare.py [--build build] [--steps 4000] [--rounds 3] [--out runs/compare]
     python3 perf/liggghts_compare.py --model quasi2d [--packing FILE] --out runs/compare_q2d
@@ -31,7 +32,7 @@ packing saved by `silo_run --save-packing` (of the model asked for) instead of s
 
 Prints a Markdown table; docs/speed.md has the committed results.
 """
-import argparse, csv, os, re, subprocess, sys, time
+import argparse, csv, os, re, statistics, subprocess, sys, time
 
 D_M = 1e-3
 W_D, H_D, OUTLET_D, N = 50.0, 100.0, 10.0, 5000
@@ -161,16 +162,11 @@ def run_liggghts(kind, deck_dir):
     return int(m.group(2)) * int(m.group(3)), float(m.group(1))
 
 
-def median(v):
-    v = sorted(v)
-    return 0.5 * (v[(len(v) - 1) // 2] + v[len(v) // 2])
-
-
 def rounds(build, scene, out, kind, deck_dir, n):
     """n rounds of silo k times, LIGGGHTS once, silo k times: per round (silo rate, LIGGGHTS
     rate), k from a first pair of runs that is not counted."""
-    ps, ts = run_silo(build, scene, out)
-    pl, tl = run_liggghts(kind, deck_dir)
+    _, ts = run_silo(build, scene, out)
+    _, tl = run_liggghts(kind, deck_dir)
     k = max(1, round(tl / (2 * ts)))
     res = []
     for _ in range(n):
@@ -214,11 +210,12 @@ def main():
             silo_scene(rows, kind, args.steps, scene, args.model, skin)
             liggghts_case(rows, kind, args.steps, deck_dir, args.model, skin)
             res, k = rounds(args.build, scene, f"{args.out}/{kind}.bin", kind, deck_dir, args.rounds)
-            silo_rate, lig_rate = median([r[0] for r in res]), median([r[1] for r in res])
+            silo_rate = statistics.median(r[0] for r in res)
+            lig_rate = statistics.median(r[1] for r in res)
             ratios = [s_ / l_ for s_, l_ in res]
             print(f"| {kind} | {skin:g} | {silo_rate:.3g} ({min(r[0] for r in res):.3g}-"
                   f"{max(r[0] for r in res):.3g}) | {lig_rate:.3g} ({min(r[1] for r in res):.3g}-"
-                  f"{max(r[1] for r in res):.3g}) | {median(ratios):.2f} | "
+                  f"{max(r[1] for r in res):.3g}) | {statistics.median(ratios):.2f} | "
                   f"{', '.join(f'{x:.2f}' for x in ratios)} | {k} |")
             bs, bl = max(r[0] for r in res), max(r[1] for r in res)
             print(f"| {kind}, each at its best round | {skin:g} | {bs:.3g} | {bl:.3g} | "
