@@ -39,6 +39,7 @@ World make_world(const Scene& s, const std::function<void(WorldConfig&)>& adjust
 
 RunResult run_scene(const Scene& scene, const RunHooks& hooks) {
   const auto t0 = std::chrono::steady_clock::now();
+  std::optional<std::chrono::steady_clock::time_point> t_steps; // the first step's start
   RunResult res;
   const Stability stability = assess(scene, fastest_speed(scene));
   check_time_step(scene, stability); // throws when refused (silo_run warns before)
@@ -69,7 +70,9 @@ RunResult run_scene(const Scene& scene, const RunHooks& hooks) {
     res.steps = world.step_count();
     res.frames = out.frames();
     res.energy_worst = checks.worst();
-    res.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const auto t1 = std::chrono::steady_clock::now();
+    res.wall_seconds = std::chrono::duration<double>(t1 - t0).count();
+    res.step_seconds = t_steps ? std::chrono::duration<double>(t1 - *t_steps).count() : 0.0;
     return res;
   };
   if (auto f = world.setup_forces(); f.failed)
@@ -104,6 +107,7 @@ RunResult run_scene(const Scene& scene, const RunHooks& hooks) {
     ++k;
     return before();
   };
+  t_steps = std::chrono::steady_clock::now();
   if (before())
     if (auto f = world.steps(after); f.failed)
       return finish(exit_numerical_failure, checks.explain(f.what));

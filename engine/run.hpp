@@ -30,6 +30,9 @@ struct RunResult {
   std::uint64_t steps = 0;  // steps completed
   std::uint64_t frames = 0; // frames written
   double wall_seconds = 0.0;
+  // The steps' part of it (run_scene(): from the first step to the end, the start-up before it
+  // left out: the world built, the first forces, the first frame; what LIGGGHTS' loop time is).
+  double step_seconds = 0.0;
   std::string report;        // a short human summary (silo runs)
   double energy_worst = 0.0; // largest energy rise seen, in units of the balance's allowance
 };

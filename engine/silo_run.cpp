@@ -185,12 +185,14 @@ int main(int argc, char** argv) {
     silo::RunHooks hooks;
     hooks.stop = &stop_requested;
     const auto r = silo::run_scene(scene, hooks);
-    const double rate = r.wall_seconds > 0
-                            ? double(r.steps) * double(scene.particles.size()) / r.wall_seconds
+    // The rate of the steps alone, as LIGGGHTS reports its loop's (perf/liggghts_compare.py).
+    const double rate = r.step_seconds > 0
+                            ? double(r.steps) * double(scene.particles.size()) / r.step_seconds
                             : 0.0;
-    std::printf("silo_run: %llu steps, %llu frames -> %s (%.4g s, %.3g particle-steps/s)\n",
+    std::printf("silo_run: %llu steps, %llu frames -> %s (%.4g s, of which the steps %.4g s: "
+                "%.3g particle-steps/s)\n",
                 (unsigned long long)r.steps, (unsigned long long)r.frames, scene.trajectory.c_str(),
-                r.wall_seconds, rate);
+                r.wall_seconds, r.step_seconds, rate);
     if (r.exit_code != silo::exit_ok)
       std::fprintf(stderr, "silo_run: %s; the trajectory holds the %llu frames before it\n",
                    r.message.c_str(), (unsigned long long)r.frames);

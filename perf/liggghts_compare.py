@@ -18,9 +18,11 @@ k times again, with k chosen from a first pair of runs (not counted) so that sil
 round last about as long as LIGGGHTS' one; the round's ratio is silo's particle-steps over its
 total time against LIGGGHTS', and the table gives the median of the rounds' ratios with their
 range, and each engine's best round (its least disturbed stretch of about the same length: the
-machine's slow spells slow the two engines by different factors). silo's time is its whole
-run (reading the scene, building the world, writing two frames); LIGGGHTS' is its loop time
-only.
+machine's slow spells slow the two engines by different factors). silo's time is its
+steps' time (from the first step to the end: the last frame and energy check included, the
+start-up before the first step, with the first forces and frame, left out), LIGGGHTS' its loop
+time; each leaves out its reading of the scene and its set-up. (Until 2026-12-24 silo's was its
+whole run, start-up included: 2-5 % of these runs.)
 
     python3 perf/liggghts_compare.py [--build build] [--steps 4000] [--rounds 3] [--out runs/compare]
     python3 perf/liggghts_compare.py --model quasi2d [--packing FILE] --out runs/compare_q2d
@@ -148,9 +150,10 @@ run {steps}
 
 
 def run_silo(build, scene, out):
-    """One silo run: (particle-steps, seconds)."""
+    """One silo run: (particle-steps, the steps' seconds)."""
     r = sh(f"OMP_NUM_THREADS=1 {build}/engine/silo_run {scene} --out {out}")
-    m = re.search(r"silo_run: (\d+) steps, \d+ frames -> .* \(([0-9.e+-]+) s, ", r.stdout)
+    m = re.search(r"silo_run: (\d+) steps, \d+ frames -> .* of which the steps ([0-9.e+-]+) s",
+                  r.stdout)
     particles = int(re.search(r", (\d+) particles,", r.stdout).group(1))
     return int(m.group(1)) * particles, float(m.group(2))
 
