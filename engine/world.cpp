@@ -338,6 +338,7 @@ void World::rebuild_neighbours() {
     });
   }
   shares_valid_ = false;
+  built_step_ = step_;
   // The positions at this build, and the walls' lists.
   x_built_ = p_.x;
   z_built_ = p_.z;
@@ -373,8 +374,10 @@ void World::rebuild_wall_lists() {
 
 bool World::memory_order() const {
   using O = WorldConfig::PairOrder;
-  return config_.pair_order == O::memory ||
-         (config_.pair_order == O::automatic && p_.size() >= config_.memory_order_from);
+  if (config_.pair_order != O::automatic) return config_.pair_order == O::memory;
+  const std::uint64_t lasting = config_.memory_order_lasting;
+  return p_.size() >= config_.memory_order_from ||
+         (p_.spatial && lasting > 0 && step_ >= built_step_ + lasting);
 }
 
 void World::order_pairs() {

@@ -37,10 +37,14 @@ struct WorldConfig {
   // ascending order of its partners' stable ids in both): the list's own (stable-id keys),
   // or an order that follows memory (cell order), so that the gathers stay in cache where
   // the ids have lost their relation to the positions (a silo after re-insertion). automatic:
-  // the memory order from memory_order_from particles.
+  // the memory order from memory_order_from particles, and in the quasi-2D model also once the
+  // list has lasted memory_order_lasting steps (a bed, a clog: its gathers, twice the planar
+  // ones, stay in the first-level cache; 0: not by lasting; the order's cost, at each build
+  // of the shares, would not pay off in a flowing silo, which rebuilds every 20-40 steps).
   enum class PairOrder { automatic, list, memory };
   PairOrder pair_order = PairOrder::automatic;
   std::size_t memory_order_from = 32768;
+  std::uint64_t memory_order_lasting = 200;
   // Where every particle has the same radius and mass, the SIMD kernels take them as constants
   // (ParticleState::common_radius; no bit depends on it).
   bool common_sizes = true;
@@ -126,6 +130,8 @@ public:
   double time() const { return double(step_) * config_.dt; }
   std::uint64_t contacts() const { return contacts_; }
   double max_overlap_ratio() const { return max_overlap_; }
+  // Whether the pairs run in memory order now (WorldConfig::pair_order; no bit depends on it).
+  bool memory_order() const;
   const ContactList& pairs() const {
     sync_pairs();
     return pairs_;
@@ -323,9 +329,8 @@ private:
   mutable bool kick_owed_ = false;    // the last step's final half-kick not yet made (settle())
   std::vector<double> share_pace_;    // seconds per owned particle, by share (averaged)
   void build_shares(std::size_t threads);
-  // Whether the pairs run in memory order (WorldConfig::pair_order), and that order: every
-  // index of pairs_ once, each particle's pairs in the list's order (ascending partner id).
-  bool memory_order() const;
+  // The memory order (memory_order() says whether the pairs run in it): every index of pairs_
+  // once, each particle's pairs in the list's order (ascending partner id).
   // order_: indices into pairs_; order_i_, order_j_: their particles (first(), second()).
   std::vector<std::uint32_t> order_, order_i_, order_j_, order_next_, order_stack_;
   // Each particle's pairs (incidence_start_ by memory index): the pair's index, and its other
@@ -374,9 +379,10 @@ private:
   double max_radius_ = 0.0;
   // ParticleState's (0: the sizes differ, or no particle yet); add_particle() keeps them.
   double common_radius_ = 0.0, common_mass_ = 0.0;
-  void measure_sizes();                            // the three above, from p_
-  ParticleState kernel_state();                    // p_.state() with the common sizes
+  void measure_sizes();         // the three above, from p_
+  ParticleState kernel_state(); // p_.state() with the common sizes
   std::uint64_t step_ = 0, contacts_ = 0;
+  std::uint64_t built_step_ = 0; // step_ at the last rebuild of the pairs' list
   double max_overlap_ = 0.0;
   double external_work_ = 0.0;
 };

@@ -6,7 +6,8 @@
 //
 //   config_ab SCENE.toml --a KEY=VALUE --b KEY=VALUE [--steps N] [--block K]
 //
-// Keys: pair_order = auto|list|memory, simd = 0|1, common_sizes = 0|1, dense_from = FRACTION
+// Keys: pair_order = auto|list|memory, simd = 0|1, common_sizes = 0|1, dense_from = FRACTION,
+// memory_order_lasting = STEPS
 // (add a key where a new setting needs a measure). The threads are OMP_NUM_THREADS. The scene's
 // sort_every is kept (both worlds sort alike).
 #include <algorithm>
@@ -27,7 +28,7 @@ namespace {
       stderr,
       "config_ab: %s\nusage: config_ab SCENE.toml --a KEY=VALUE --b KEY=VALUE "
       "[--steps N] [--block K]\n  keys: pair_order=auto|list|memory, simd=0|1, common_sizes=0|1, "
-      "dense_from=FRACTION\n",
+      "dense_from=FRACTION, memory_order_lasting=STEPS\n",
       why.c_str());
   std::exit(2);
 }
@@ -48,6 +49,12 @@ void apply_setting(WorldConfig& c, const std::string& setting) {
     c.dense_from = std::strtod(value.c_str(), &end);
     if (value.empty() || *end || !(c.dense_from >= 0.0 && c.dense_from <= 1.0))
       usage("dense_from is a fraction in [0, 1], not '" + value + "'");
+  } else if (key == "memory_order_lasting") {
+    char* end = nullptr;
+    const unsigned long long n = std::strtoull(value.c_str(), &end, 10);
+    if (value.empty() || *end)
+      usage("memory_order_lasting is a count of steps, not '" + value + "'");
+    c.memory_order_lasting = n;
   } else if (key == "simd") {
     if (value != "0" && value != "1") usage("simd is 0 or 1, not '" + value + "'");
     c.simd = value == "1";

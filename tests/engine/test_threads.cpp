@@ -29,7 +29,7 @@ namespace {
 using Order = WorldConfig::PairOrder;
 
 World bed(bool simd, bool spatial, std::size_t n = 20000, Order order = Order::automatic,
-          bool one = false) {
+          bool one = false, std::uint64_t lasting = WorldConfig{}.memory_order_lasting) {
   const double d = 1e-3, a = 0.9995 * d, hz = a * std::sqrt(3.0) / 2;
   const std::size_t per_row = 100;
   std::mt19937_64 g(5);
@@ -65,6 +65,7 @@ World bed(bool simd, bool spatial, std::size_t n = 20000, Order order = Order::a
   c.skin = 0.1 * d;
   c.simd = simd;
   c.pair_order = order;
+  c.memory_order_lasting = lasting;
   return World(std::move(p), walls, c);
 }
 
@@ -361,6 +362,37 @@ TEST_CASE("the pairs in memory order give the bits of the list's order, on 1-3 t
 #ifdef _OPENMP
   omp_set_num_threads(omp_get_num_procs());
 #endif
+}
+
+TEST_CASE("quasi-2D: the pairs taken into memory order once a list has lasted give the list's "
+          "bits, on 1-3 threads",
+          "[engine][threads]") {
+  // memory_order_lasting = 1: every list switches on the step after its build (on one thread at
+  // once, on several where the shares are next built: here at the sort of step 150).
+  auto run = [](int threads, Order order, std::uint64_t lasting, bool through_steps) {
+    use_threads(threads);
+    World w = bed(true, true, 20000, order, false, lasting);
+    REQUIRE_FALSE(w.setup_forces().failed);
+    int in_memory = 0;
+    run_steps(
+        w, 300, through_steps,
+        [&](int s) {
+          if (s == 150) w.sort_by_cells();
+        },
+        [&](int) { in_memory += w.memory_order(); });
+    if (order == Order::automatic && lasting > 0) CHECK(in_memory > 100);
+    if (order == Order::list) CHECK(in_memory == 0);
+    return bits(w, true);
+  };
+  const auto list = run(1, Order::list, 1, false);
+  for (int threads = 1; threads <= 3; ++threads)
+    for (bool through_steps : {false, true}) {
+      INFO(threads << " threads, through steps() " << through_steps);
+      const auto switched = run(threads, Order::automatic, 1, through_steps);
+      REQUIRE(switched.size() == list.size());
+      CHECK(std::memcmp(switched.data(), list.data(), list.size() * sizeof(double)) == 0);
+    }
+  use_threads(1);
 }
 
 TEST_CASE("placed particles: the list's update gives the bits of a full rebuild, on 1-3 threads",
