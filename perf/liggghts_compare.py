@@ -22,7 +22,7 @@ machine's slow spells slow the two engines by different factors). silo's time is
 steps' time (from the first step to the end: the last frame and energy check included, the
 start-up before the first step, with the first forces and frame, left out), LIGGGHTS' its loop
 time; each leaves out its reading of the scene and its set-up. (Until 2026-12-24 silo's was its
-whole run, start-up included: 2-5 % of these runs.)
+whole run, start-up included: 1.5-2 % of these runs.)
 
     python3 perf/liggghts_compare.py [--build build] [--steps 4000] [--rounds 3] [--out runs/compare]
     python3 perf/liggghts_compare.py --model quasi2d [--packing FILE] --out runs/compare_q2d
