@@ -5,7 +5,7 @@ The warm-up phase of a run from a settled packing (discharge with re-insertion, 
 W = 50 d for 5000 particles, 100 d for 10000), timed by silo_run itself (summary.json,
 particle-steps per second of the warm-up). Each round runs every thread count once, in turn,
 so that a change in the machine's load falls on all of them alike; the speed-up is reported
-per round and as the median over the rounds.
+per round and as the median over the rounds, and with each count at its fastest run.
 
     python3 perf/thread_scaling.py [--build build] [--model planar|quasi2d]
         [--particles 5000] [--steps 10000] [--rounds 5] [--threads 1,2] [--out runs/threads]
@@ -62,6 +62,11 @@ def main():
         ratios = [r / b for r, b in zip(rates[t], rates[base])]
         print(f"| {t} | {statistics.median(rates[t]):.3g} | "
               f"{', '.join(f'{r:.2f}' for r in ratios)} | {statistics.median(ratios):.2f} |")
+    # Each thread count at its fastest run: the machine's slow spells, which come and go from
+    # one run to the next, slow the counts unevenly; the fastest runs are the least disturbed.
+    print()
+    print("each at its fastest run: " + ", ".join(
+        f"{t} threads {max(rates[t]):.3g} ({max(rates[t]) / max(rates[base]):.2f})" for t in threads))
 
 
 if __name__ == "__main__":
