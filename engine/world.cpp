@@ -480,6 +480,7 @@ void World::build_shares(std::size_t nt) {
       if (spatial) s.sy[q] = v.sy[k];
     }
   }
+  if (uses_rows()) rows_.take(n); // (on the calling thread: the shares' passes use it)
   shares_valid_ = true;
   shares_ahead_ = false;
 }
@@ -591,12 +592,14 @@ void World::share_forces(std::size_t t, bool update_shear, bool watching) {
   const auto forces = p_.forces();
   const double start = omp_get_wtime();
   Share& sh = shares_[t];
-  zero_forces(sh.lo, sh.hi);
   const Owned own = sh.owned();
+  // With rows_ (sized where the shares were built) the pass sets the forces, else it adds.
+  double* const rows = uses_rows() ? rows_.ready(p_.size()) : nullptr;
+  if (!rows) zero_forces(sh.lo, sh.hi);
   const ContactStats ps =
       config_.simd
           ? pair_forces_simd(config_.pair_law, state, sh.view(), forces, 0, sh.i.size(), config_.dt,
-                             update_shear, own, sh.dense)
+                             update_shear, own, sh.dense, rows)
           : pair_forces(config_.pair_law, state, sh.view(), forces, config_.dt, update_shear, own);
   sh.dense = dense_pairs(ps.contacts, sh.i.size(), config_.dense_from);
   merge(range_stats_[t], ps);
@@ -662,12 +665,13 @@ StepFailure World::compute_forces(bool update_shear, const Scan* scanned, bool s
     if (!by_memory) sync_pairs();
     const PairListView list = by_memory ? shares_[0].view() : pairs_.view();
     if (by_memory) shares_ahead_ = true;
-    zero_forces(0, n);
+    double* const rows = uses_rows() ? rows_.take(n) : nullptr;
+    if (!rows) zero_forces(0, n);
     const auto forces = p_.forces();
     range_stats_[0] =
         config_.simd
             ? pair_forces_simd(config_.pair_law, kernel_state(), list, forces, 0, list.i.size(),
-                               config_.dt, update_shear, {}, dense_)
+                               config_.dt, update_shear, {}, dense_, rows)
             : pair_forces(config_.pair_law, p_.state(), list, forces, config_.dt, update_shear);
     dense_ = dense_pairs(range_stats_[0].contacts, list.i.size(), config_.dense_from);
     range_walls(0, 0, n, update_shear);

@@ -11,6 +11,22 @@
 
 namespace silo {
 
+// The scratch of the SIMD pair pass's rows (pair_forces_simd(), PairBatchArgs::rows): eight
+// doubles per particle, 64-byte aligned, zero between passes.
+class ForceRows {
+public:
+  static constexpr std::size_t width = 8;
+  // Room for n particles (all zero: pair_forces_simd() leaves them so); may reallocate, so
+  // not while a pass runs.
+  double* take(std::size_t n);
+  // The rows if they have room for n particles, else null (for a pass on several threads).
+  double* ready(std::size_t n);
+
+private:
+  std::vector<double> store_; // the rows from the first 64-byte boundary in it
+  std::size_t offset_ = 0, rows_ = 0;
+};
+
 // Adds the pair contact forces of every overlapping candidate to f, in list order (the list is
 // sorted by stable particle ids, so each particle sums its forces in an order that does not
 // depend on memory layout). Zeroes the shear of candidates that do not overlap. (The SIMD

@@ -1,5 +1,7 @@
 #include "pair_kernel_simd.hpp"
 
+#include <algorithm>
+
 #include "integrate.hpp"
 
 namespace silo {
@@ -50,7 +52,7 @@ PairBatchArgs pair_args(const ParticleState& p, PairListView list, std::size_t b
 
 ContactStats pair_forces_simd(const ContactLaw& law, const ParticleState& p, PairListView list,
                               const ParticleForces& f, std::size_t begin, std::size_t end,
-                              double dt, bool update_shear, Owned own, bool dense) {
+                              double dt, bool update_shear, Owned own, bool dense, double* rows) {
   static auto kernel = xsimd::dispatch<Archs>(PairKernel{});
   const std::size_t full = (end - begin) - (end - begin) % simd_width();
   PairBatchArgs args = pair_args(p, list, begin, full, dt, update_shear);
@@ -58,6 +60,18 @@ ContactStats pair_forces_simd(const ContactLaw& law, const ParticleState& p, Pai
   if (p.spatial()) args.fy = f.fy.data(), args.tx = f.tx.data(), args.tz = f.tz.data();
   args.own_begin = own.begin, args.own_span = own.end - own.begin;
   args.dense = dense;
+  if (rows) { // the owned particles' forces set: through the rows, or zeroed here first
+    const std::size_t n = p.x.size();
+    const std::size_t lo = std::min<std::size_t>(own.begin, n),
+                      hi = std::min<std::size_t>(own.end, n);
+    if (full && p.spatial() && simd_width() == ForceRows::width) {
+      args.rows = rows, args.rows_begin = lo, args.rows_end = hi;
+    } else {
+      const ParticleForces part = f.sub(lo, std::max(lo, hi));
+      for (auto* v : {&part.fx, &part.fz, &part.t, &part.fy, &part.tx, &part.tz})
+        std::fill(v->begin(), v->end(), 0.0);
+    }
+  }
   ContactStats stats = full ? kernel(law, args) : ContactStats{};
   if (begin + full < end)
     merge(stats, pair_forces(law, p, list.subrange(begin + full, end), f, dt, update_shear, own));

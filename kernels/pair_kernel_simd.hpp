@@ -33,6 +33,14 @@ struct PairBatchArgs {
   // adds them.
   double *fx = nullptr, *fz = nullptr, *t = nullptr;
   double *fy = nullptr, *tx = nullptr, *tz = nullptr; // quasi-2D
+  // Null, or (AVX-512, quasi-2D) the sums gathered by particle in rows of eight doubles, one
+  // 64-byte line each: fx fz t fy tx tz and two zeros (ForceRows). A lane then adds its six
+  // sums with one vector load, addition and store per particle instead of six scalar ones, the
+  // same additions in the same order. The rows are zero on entry; at the end the kernel writes
+  // those of the particles rows_begin .. rows_end into fx .. tz (which it sets: zero plus the
+  // sums) and zeroes them again.
+  double* rows = nullptr;
+  std::size_t rows_begin = 0, rows_end = 0;
   // The owned particles (Owned's begin, and end - begin), as pair_forces()' own.
   std::uint32_t own_begin = 0, own_span = UINT32_MAX;
   // How the law runs (the same bits either way): on every lane of each batch that has a
@@ -258,9 +266,15 @@ std::size_t simd_width();
 // pair_forces() on the pairs [begin, end) on the best instruction set: the forces added to f
 // in list order (to the owned particles only), bit for bit. dense: PairBatchArgs::dense (the
 // same bits, at another speed; dense_pairs() says which is faster).
+//
+// rows: null (the forces are added to), or a scratch of zeros (ForceRows::take()), which it
+// leaves zero: then the owned particles' forces are set rather than added to, zero plus their
+// pairs' sums (the caller need not zero them), through the scratch where the instruction set
+// and the model have a rows form (PairBatchArgs::rows).
 ContactStats pair_forces_simd(const ContactLaw& law, const ParticleState& p, PairListView list,
                               const ParticleForces& f, std::size_t begin, std::size_t end,
-                              double dt, bool update_shear, Owned own = {}, bool dense = false);
+                              double dt, bool update_shear, Owned own = {}, bool dense = false,
+                              double* rows = nullptr);
 
 // Whether the law is faster in place on every lane (PairBatchArgs::dense) for a list with that
 // many contacts among its candidates (from the last pass): from 80 % of them in contact. (On

@@ -21,7 +21,8 @@ namespace {
 // registers; a hardware gather was 11 % slower on the whole step, and going through an
 // aligned buffer 4 % slower, on the AMD EPYC of docs/speed.md).
 template <class B, std::size_t... L>
-inline B lanes(const double* f, const std::uint32_t* q, std::index_sequence<L...>) {
+[[gnu::always_inline]] inline B lanes(const double* f, const std::uint32_t* q,
+                                      std::index_sequence<L...>) {
   if constexpr (sizeof...(L) == 8) {
 #if defined(__AVX512F__)
     return _mm512_set_pd(f[q[7]], f[q[6]], f[q[5]], f[q[4]], f[q[3]], f[q[2]], f[q[1]], f[q[0]]);
@@ -43,9 +44,11 @@ inline bool foreign(const std::uint32_t* pi, const std::uint32_t* pj, std::uint3
 #if defined(__AVX512F__)
   if constexpr (W == 8) {
     const __m512i b = _mm512_set1_epi32(int(begin)), s = _mm512_set1_epi32(int(span));
-    const __m512i v = _mm512_inserti64x4(
-        _mm512_castsi256_si512(_mm256_loadu_si256((const __m256i*)pi)),
-        _mm256_loadu_si256((const __m256i*)pj), 1); // pi in the low 8 lanes, pj in the high
+    // pi in the low 8 lanes, pj in the high (the maskz form with every lane kept: the plain
+    // one's undefined source trips GCC 12's -Wuninitialized where this is inlined into a lambda)
+    const __m512i v = _mm512_maskz_inserti64x4(
+        0xff, _mm512_castsi256_si512(_mm256_loadu_si256((const __m256i*)pi)),
+        _mm256_loadu_si256((const __m256i*)pj), 1);
     return _mm512_cmpge_epu32_mask(_mm512_sub_epi32(v, b), s) != 0;
   }
 #endif
@@ -67,6 +70,79 @@ inline bool foreign(const std::uint32_t* pi, const std::uint32_t* pj, std::uint3
   for (std::size_t l = 0; l < W; ++l) out |= (pi[l] - begin >= span) | (pj[l] - begin >= span);
   return out;
 }
+
+#if defined(__AVX512F__)
+// The shuffles of the transposes below, as the maskz forms with every lane kept (the plain
+// intrinsics' undefined source trips GCC 12's -Wuninitialized); the same instructions.
+[[gnu::always_inline]] inline __m512d
+lo2(__m512d a, __m512d b) { // within each 128-bit pair: a's even, b's even
+  return _mm512_maskz_unpacklo_pd(0xff, a, b);
+}
+[[gnu::always_inline]] inline __m512d hi2(__m512d a, __m512d b) { // a's odd, b's odd
+  return _mm512_maskz_unpackhi_pd(0xff, a, b);
+}
+template <int Imm>
+[[gnu::always_inline]] inline __m512d pick4(__m512d a, __m512d b) { // 128-bit pairs: a a b b
+  return _mm512_maskz_shuffle_f64x2(0xff, a, b, Imm);
+}
+// Six batches of 8 lanes (r[0] .. r[5]) as 8 rows of (r0 r1 r2 r3 r4 r5 0 0), row l lane l's.
+[[gnu::always_inline]] inline void to_rows(const __m512d* r, __m512d* row) {
+  const __m512d z = _mm512_setzero_pd();
+  const __m512d t0 = lo2(r[0], r[1]), t1 = hi2(r[0], r[1]);
+  const __m512d t2 = lo2(r[2], r[3]), t3 = hi2(r[2], r[3]);
+  const __m512d t4 = lo2(r[4], r[5]), t5 = hi2(r[4], r[5]);
+  constexpr int lo = _MM_SHUFFLE(2, 0, 2, 0), hi = _MM_SHUFFLE(3, 1, 3, 1);
+  auto four = [&](__m512d a, __m512d b, __m512d c, int k) { // rows k, k + 4, k + 2, k + 6
+    const __m512d v = pick4<lo>(a, b), vv = pick4<hi>(a, b);
+    const __m512d w = pick4<lo>(c, z), ww = pick4<hi>(c, z);
+    row[k] = pick4<lo>(v, w), row[k + 4] = pick4<hi>(v, w);
+    row[k + 2] = pick4<lo>(vv, ww), row[k + 6] = pick4<hi>(vv, ww);
+  };
+  four(t0, t2, t4, 0);
+  four(t1, t3, t5, 1);
+}
+// The 8 x 8 transpose: column c of the rows as out[c].
+[[gnu::always_inline]] inline void transpose8(const __m512d* row, __m512d* out) {
+  const __m512d t0 = lo2(row[0], row[1]), t1 = hi2(row[0], row[1]);
+  const __m512d t2 = lo2(row[2], row[3]), t3 = hi2(row[2], row[3]);
+  const __m512d t4 = lo2(row[4], row[5]), t5 = hi2(row[4], row[5]);
+  const __m512d t6 = lo2(row[6], row[7]), t7 = hi2(row[6], row[7]);
+  constexpr int lo = _MM_SHUFFLE(2, 0, 2, 0), hi = _MM_SHUFFLE(3, 1, 3, 1);
+  auto four = [&](__m512d a, __m512d b, __m512d c, __m512d d, int k) {
+    const __m512d v = pick4<lo>(a, b), vv = pick4<hi>(a, b);
+    const __m512d w = pick4<lo>(c, d), ww = pick4<hi>(c, d);
+    out[k] = pick4<lo>(v, w), out[k + 4] = pick4<hi>(v, w);
+    out[k + 2] = pick4<lo>(vv, ww), out[k + 6] = pick4<hi>(vv, ww);
+  };
+  four(t0, t2, t4, t6, 0);
+  four(t1, t3, t5, t7, 1);
+}
+
+// PairBatchArgs::rows of the particles rows_begin .. rows_end written into fx .. tz, and
+// zeroed.
+inline void rows_to_forces(const PairBatchArgs& a) {
+  constexpr std::size_t W = ForceRows::width;
+  std::size_t p = a.rows_begin;
+  const __m512d zero = _mm512_setzero_pd();
+  for (; p + W <= a.rows_end; p += W) {
+    __m512d row[W], col[W];
+    for (std::size_t l = 0; l < W; ++l) {
+      row[l] = _mm512_load_pd(a.rows + W * (p + l));
+      _mm512_store_pd(a.rows + W * (p + l), zero);
+    }
+    transpose8(row, col);
+    _mm512_storeu_pd(a.fx + p, col[0]), _mm512_storeu_pd(a.fz + p, col[1]);
+    _mm512_storeu_pd(a.t + p, col[2]), _mm512_storeu_pd(a.fy + p, col[3]);
+    _mm512_storeu_pd(a.tx + p, col[4]), _mm512_storeu_pd(a.tz + p, col[5]);
+  }
+  for (; p < a.rows_end; ++p) {
+    double* row = a.rows + W * p;
+    a.fx[p] = row[0], a.fz[p] = row[1], a.t[p] = row[2];
+    a.fy[p] = row[3], a.tx[p] = row[4], a.tz[p] = row[5];
+    std::fill(row, row + W, 0.0);
+  }
+}
+#endif
 
 // The lanes' deepest overlaps (a batch maximum) joined to the statistics' maximum, as
 // merge() joins two maxima.
@@ -318,7 +394,8 @@ template <class B> inline B deepest_ratio(const PairBatchArgs& a, const B& deepe
 // order, for the lanes 0 .. valid: with Masked all of them, of which those that touching (in)
 // leaves out add zeros (which leave a sum that started at +0 unchanged: contact_kernels.hpp),
 // else contacts only; the contacts and the deepest overlap counted. Owners: to the owned particles
-// only, and a pair whose i another owner has counts there.
+// only, and a pair whose i another owner has counts there. To the arrays fx .. tz, or to the
+// rows (PairBatchArgs::rows): the lanes' six sums turned into one row each, the same additions.
 template <class Arch, bool S, bool Owners, bool Masked>
 [[gnu::always_inline]] inline void
 add_lanes(const PairBatchArgs& a, const std::uint32_t* pi, const std::uint32_t* pj,
@@ -328,8 +405,6 @@ add_lanes(const PairBatchArgs& a, const std::uint32_t* pi, const std::uint32_t* 
   using B = Batch<Arch>;
   constexpr std::size_t W = B::size;
   constexpr std::size_t Y = S ? W : 1; // the y lanes' storage (unused when planar)
-  alignas(64) double ofx[W], ofz[W], oti[W], otj[W];
-  alignas(64) double ofy[Y], otxi[Y], otzi[Y], otxj[Y], otzj[Y];
   const B zero(0.0);
   auto keep = [&](const B& v) {
     if constexpr (Masked)
@@ -338,17 +413,6 @@ add_lanes(const PairBatchArgs& a, const std::uint32_t* pi, const std::uint32_t* 
       return v;
   };
   const auto& c = r.c;
-  keep(c.force.x).store_aligned(ofx);
-  keep(c.force.z).store_aligned(ofz);
-  if constexpr (S) {
-    keep(c.force.y).store_aligned(ofy);
-    const VecB3<Arch> ti = neg(r.ci) * c.n_cross_ft, tj = neg(r.cj) * c.n_cross_ft;
-    keep(ti.x).store_aligned(otxi), keep(ti.y).store_aligned(oti), keep(ti.z).store_aligned(otzi);
-    keep(tj.x).store_aligned(otxj), keep(tj.y).store_aligned(otj), keep(tj.z).store_aligned(otzj);
-  } else {
-    keep(neg(r.ci) * c.n_cross_ft).store_aligned(oti);
-    keep(neg(r.cj) * c.n_cross_ft).store_aligned(otj);
-  }
   // The statistics without a branch: the count, and the deepest overlap as a maximum over the
   // lanes (every ratio of a contact is finite and positive, as the positions are finite, so the
   // maximum is the scalar code's whatever the order; lanes past valid repeat a contact's). With
@@ -361,23 +425,14 @@ add_lanes(const PairBatchArgs& a, const std::uint32_t* pi, const std::uint32_t* 
     stats.contacts += std::size_t(__builtin_popcount(lane_bits(touching, in)));
   else
     stats.contacts += valid;
-  auto add_i = [&](std::size_t l) {
-    const std::uint32_t i = pi[l];
-    a.fx[i] += ofx[l], a.fz[i] += ofz[l];
-    if constexpr (S) a.fy[i] += ofy[l], a.tx[i] += otxi[l], a.tz[i] += otzi[l];
-    a.t[i] += oti[l];
-  };
-  auto add_j = [&](std::size_t l) {
-    const std::uint32_t j = pj[l];
-    a.fx[j] += -ofx[l], a.fz[j] += -ofz[l];
-    if constexpr (S) a.fy[j] += -ofy[l], a.tx[j] += otxj[l], a.tz[j] += otzj[l];
-    a.t[j] += otj[l];
-  };
-  bool mixed = false; // a particle of another owner in the batch
-  if constexpr (Owners) mixed = foreign<W>(pi, pj, a.own_begin, a.own_span);
-  if (!mixed) {
-    for (std::size_t l = 0; l < valid; ++l) add_i(l), add_j(l);
-  } else {
+  // The lanes' additions, to the owned particles: add_i(l) and add_j(l) for l = 0 .. valid.
+  auto each_lane = [&](auto add_i, auto add_j) {
+    bool mixed = false; // a particle of another owner in the batch
+    if constexpr (Owners) mixed = foreign<W>(pi, pj, a.own_begin, a.own_span);
+    if (!mixed) {
+      for (std::size_t l = 0; l < valid; ++l) add_i(l), add_j(l);
+      return;
+    }
     for (std::size_t l = 0; l < valid; ++l) {
       const bool owns_i = pi[l] - a.own_begin < a.own_span;
       if (owns_i) add_i(l);
@@ -387,13 +442,58 @@ add_lanes(const PairBatchArgs& a, const std::uint32_t* pi, const std::uint32_t* 
       else
         stats.contacts -= !owns_i;
     }
+  };
+#if defined(__AVX512F__)
+  if constexpr (S && W == ForceRows::width) {
+    if (a.rows) {
+      const VecB3<Arch> ti = neg(r.ci) * c.n_cross_ft, tj = neg(r.cj) * c.n_cross_ft;
+      const B fx = keep(c.force.x), fz = keep(c.force.z), fy = keep(c.force.y);
+      const __m512d on_i[6] = {fx, fz, keep(ti.y), fy, keep(ti.x), keep(ti.z)};
+      const __m512d on_j[6] = {neg(fx), neg(fz), keep(tj.y), neg(fy), keep(tj.x), keep(tj.z)};
+      __m512d row_i[W], row_j[W];
+      to_rows(on_i, row_i), to_rows(on_j, row_j);
+      auto add_row = [&](std::uint32_t q, __m512d v) {
+        double* row = a.rows + ForceRows::width * q;
+        _mm512_store_pd(row, _mm512_add_pd(_mm512_load_pd(row), v));
+      };
+      each_lane([&](std::size_t l) { add_row(pi[l], row_i[l]); },
+                [&](std::size_t l) { add_row(pj[l], row_j[l]); });
+      return;
+    }
   }
+#endif
+  alignas(64) double ofx[W], ofz[W], oti[W], otj[W];
+  alignas(64) double ofy[Y], otxi[Y], otzi[Y], otxj[Y], otzj[Y];
+  keep(c.force.x).store_aligned(ofx);
+  keep(c.force.z).store_aligned(ofz);
+  if constexpr (S) {
+    keep(c.force.y).store_aligned(ofy);
+    const VecB3<Arch> ti = neg(r.ci) * c.n_cross_ft, tj = neg(r.cj) * c.n_cross_ft;
+    keep(ti.x).store_aligned(otxi), keep(ti.y).store_aligned(oti), keep(ti.z).store_aligned(otzi);
+    keep(tj.x).store_aligned(otxj), keep(tj.y).store_aligned(otj), keep(tj.z).store_aligned(otzj);
+  } else {
+    keep(neg(r.ci) * c.n_cross_ft).store_aligned(oti);
+    keep(neg(r.cj) * c.n_cross_ft).store_aligned(otj);
+  }
+  each_lane(
+      [&](std::size_t l) {
+        const std::uint32_t i = pi[l];
+        a.fx[i] += ofx[l], a.fz[i] += ofz[l];
+        if constexpr (S) a.fy[i] += ofy[l], a.tx[i] += otxi[l], a.tz[i] += otzi[l];
+        a.t[i] += oti[l];
+      },
+      [&](std::size_t l) {
+        const std::uint32_t j = pj[l];
+        a.fx[j] += -ofx[l], a.fz[j] += -ofz[l];
+        if constexpr (S) a.fy[j] += -ofy[l], a.tx[j] += otxj[l], a.tz[j] += otzj[l];
+        a.t[j] += otj[l];
+      });
 }
 
 // The law on every lane of each batch with a contact, in place (PairBatchArgs::dense): the
 // lanes apart add zeros. Owners: as compacted_batches().
 template <class Arch, bool S, bool Owners>
-ContactStats in_place_batches(const ContactLaw& law, const PairBatchArgs& a) {
+[[gnu::flatten]] ContactStats in_place_batches(const ContactLaw& law, const PairBatchArgs& a) {
   using B = Batch<Arch>;
   using V = typename LaneLaw<Arch, S>::V;
   constexpr std::size_t W = B::size;
@@ -447,7 +547,7 @@ ContactStats in_place_batches(const ContactLaw& law, const PairBatchArgs& a) {
 // every lane of a batch that has one; the buffer's stores and loads cost more than that saves
 // where nearly every candidate is a contact (dense_pairs()).
 template <class Arch, bool S, bool Owners>
-ContactStats compacted_batches(const ContactLaw& law, const PairBatchArgs& a) {
+[[gnu::flatten]] ContactStats compacted_batches(const ContactLaw& law, const PairBatchArgs& a) {
   using B = Batch<Arch>;
   using V = typename LaneLaw<Arch, S>::V;
   constexpr std::size_t W = B::size;
@@ -898,9 +998,15 @@ template <class Arch> std::size_t CandidateKernel::operator()(Arch, const Candid
 template <class Arch>
 ContactStats PairKernel::operator()(Arch, const ContactLaw& law, const PairBatchArgs& a) const {
   const bool owners = a.own_begin != 0 || a.own_span != UINT32_MAX;
-  if (a.y)
-    return owners ? pair_batches<Arch, true, true>(law, a)
-                  : pair_batches<Arch, true, false>(law, a);
+  if (a.y) {
+    const ContactStats stats =
+        owners ? pair_batches<Arch, true, true>(law, a) : pair_batches<Arch, true, false>(law, a);
+#if defined(__AVX512F__)
+    if constexpr (std::is_same_v<Arch, xsimd::avx512f>)
+      if (a.rows) rows_to_forces(a);
+#endif
+    return stats;
+  }
   return owners ? pair_batches<Arch, false, true>(law, a)
                 : pair_batches<Arch, false, false>(law, a);
 }

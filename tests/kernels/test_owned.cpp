@@ -22,6 +22,8 @@ using namespace silo;
 
 namespace {
 
+constexpr double zero_bits = 0.0;
+
 struct Cluster {
   std::vector<double> x, z, vx, vz, w, r, m;
   std::vector<double> y, vy, wx, wz; // quasi-2D (empty when planar)
@@ -89,7 +91,8 @@ Cluster make_cluster(std::uint64_t seed, bool spatial = false) {
 // the scalar code).
 template <class Arch>
 ContactStats by_arch(const ContactLaw& law, Cluster& c, const PairListView& list,
-                     const ParticleForces& f, double dt, Owned own, bool dense) {
+                     const ParticleForces& f, double dt, Owned own, bool dense,
+                     double* rows = nullptr) {
   const std::size_t n = list.i.size(), full = n - n % (Arch::alignment() / sizeof(double));
   PairBatchArgs a{};
   a.x = c.x.data(), a.z = c.z.data(), a.vx = c.vx.data(), a.vz = c.vz.data(), a.w = c.w.data();
@@ -102,6 +105,11 @@ ContactStats by_arch(const ContactLaw& law, Cluster& c, const PairListView& list
   }
   a.begin = 0, a.pairs = full, a.dt = dt, a.update_shear = true, a.dense = dense;
   a.own_begin = own.begin, a.own_span = own.end - own.begin;
+  if (rows) { // the owned particles' forces set through the rows (pair_forces_simd()' way)
+    const std::size_t particles = c.x.size();
+    a.rows = rows, a.rows_begin = std::min<std::size_t>(own.begin, particles);
+    a.rows_end = std::min<std::size_t>(own.end, particles);
+  }
   ContactStats st = PairKernel{}(Arch{}, law, a);
   merge(st, pair_forces(law, c.state(), list.subrange(full, n), f, dt, true, own));
   return st;
@@ -129,21 +137,28 @@ TEST_CASE("owned ranges: each particle's pair forces bit for bit those of one pa
     const ContactStats rs =
         pair_forces(law, ref.state(), {ref.i, ref.j, ref.sx, ref.sz, ref.sy}, forces(rf), dt, true);
     REQUIRE(rs.contacts > 2 * n); // a pressed cluster: about three contacts per particle
+    ForceRows scratch;
     for (const std::vector<std::uint32_t>& cuts :
          {std::vector<std::uint32_t>{0, 250, 500}, std::vector<std::uint32_t>{0, 37, 300, 500},
-          std::vector<std::uint32_t>{0, 1, 499, 500}})
-      for (int mode = 0; mode < 9; ++mode) {
+          std::vector<std::uint32_t>{0, 1, 499, 500}, std::vector<std::uint32_t>{0, UINT32_MAX}})
+      for (int mode = 0; mode < 13; ++mode) {
         // 0 scalar; 1, 2 SIMD dispatched, the contacts gathered first or in place; 3-8 the
-        // kernel of each instruction set (sse2, avx2, avx512f), gathered first or in place.
-        const int arch = mode < 3 ? -1 : (mode - 3) / 2;
+        // kernel of each instruction set (sse2, avx2, avx512f), gathered first or in place;
+        // 9, 10 dispatched and 11, 12 avx512f with the force rows (ForceRows), which set the
+        // forces (here from NaN) instead of adding to them. One owner of all (UINT32_MAX):
+        // a single pass's Owned{}.
+        const bool with_rows = mode > 8;
+        const int arch = mode < 3 ? -1 : mode < 9 ? (mode - 3) / 2 : mode < 11 ? -1 : 2;
         const bool simd = mode > 0, dense = mode == 2 || (mode > 2 && (mode - 3) % 2 == 1);
         if ((arch == 1 && !avail.avx2) || (arch == 2 && !avail.avx512f)) {
           WARN("instruction set " << arch << " not on this machine: its kernel is not tested");
           continue;
         }
+        if (with_rows && arch == 2 && !spatial) continue; // (the kernel's rows: quasi-2D only)
+        double* const rows = with_rows ? scratch.take(n) : nullptr;
         Cluster c = base;
         std::vector<double> g[6];
-        for (auto& v : g) v.assign(n, 0.0);
+        for (auto& v : g) v.assign(n, with_rows ? std::nan("") : 0.0);
         ContactStats total;
         bool shear_same = true;
         std::size_t copies = 0;
@@ -167,11 +182,12 @@ TEST_CASE("owned ranges: each particle's pair forces bit for bit those of one pa
           else if (arch == 1)
             st = by_arch<xsimd::avx2>(law, c, list, f, dt, own, dense);
           else if (arch == 2)
-            st = by_arch<xsimd::avx512f>(law, c, list, f, dt, own, dense);
+            st = by_arch<xsimd::avx512f>(law, c, list, f, dt, own, dense,
+                                         with_rows && spatial ? rows : nullptr);
           else
-            st = simd
-                     ? pair_forces_simd(law, c.state(), list, f, 0, si.size(), dt, true, own, dense)
-                     : pair_forces(law, c.state(), list, f, dt, true, own);
+            st = simd ? pair_forces_simd(law, c.state(), list, f, 0, si.size(), dt, true, own,
+                                         dense, rows)
+                      : pair_forces(law, c.state(), list, f, dt, true, own);
           merge(total, st);
           for (std::size_t k = 0; k < si.size(); ++k)
             shear_same = shear_same && std::memcmp(&ssx[k], &ref.sx[at[k]], 8) == 0 &&
@@ -184,8 +200,13 @@ TEST_CASE("owned ranges: each particle's pair forces bit for bit those of one pa
                  : arch == 1 ? " avx2"
                  : arch == 2 ? " avx512f"
                              : "")
-             << ", " << cuts.size() - 1 << " owners, first cut " << cuts[1]);
-        CHECK(copies > c.i.size()); // pairs across owners ran in both
+             << (with_rows ? ", force rows" : "") << ", " << cuts.size() - 1
+             << " owners, first cut " << cuts[1]);
+        if (cuts.size() > 2) CHECK(copies > c.i.size()); // pairs across owners ran in both
+        if (with_rows)
+          CHECK(std::all_of(rows, rows + ForceRows::width * n, [](double v) {
+            return std::memcmp(&v, &zero_bits, 8) == 0; // left +0 for the next pass
+          }));
         for (int k = 0; k < (spatial ? 6 : 3); ++k)
           CHECK(std::memcmp(g[k].data(), rf[k].data(), n * 8) == 0);
         CHECK(shear_same);
