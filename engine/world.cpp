@@ -480,7 +480,9 @@ void World::build_shares(std::size_t nt) {
       if (spatial) s.sy[q] = v.sy[k];
     }
   }
-  if (uses_rows()) rows_.take(n); // (on the calling thread: the shares' passes use it)
+  if (uses_rows())
+    rows_.take(n,
+               ForceRows::width(p_.spatial)); // (on the calling thread: the shares' passes use it)
   shares_valid_ = true;
   shares_ahead_ = false;
 }
@@ -594,7 +596,7 @@ void World::share_forces(std::size_t t, bool update_shear, bool watching) {
   Share& sh = shares_[t];
   const Owned own = sh.owned();
   // With rows_ (sized where the shares were built) the pass sets the forces, else it adds.
-  double* const rows = uses_rows() ? rows_.ready(p_.size()) : nullptr;
+  double* const rows = uses_rows() ? rows_.ready(p_.size(), ForceRows::width(p_.spatial)) : nullptr;
   if (!rows) zero_forces(sh.lo, sh.hi);
   const ContactStats ps =
       config_.simd
@@ -665,7 +667,7 @@ StepFailure World::compute_forces(bool update_shear, const Scan* scanned, bool s
     if (!by_memory) sync_pairs();
     const PairListView list = by_memory ? shares_[0].view() : pairs_.view();
     if (by_memory) shares_ahead_ = true;
-    double* const rows = uses_rows() ? rows_.take(n) : nullptr;
+    double* const rows = uses_rows() ? rows_.take(n, ForceRows::width(p_.spatial)) : nullptr;
     if (!rows) zero_forces(0, n);
     const auto forces = p_.forces();
     range_stats_[0] =

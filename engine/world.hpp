@@ -323,11 +323,10 @@ private:
     PairListView view() { return {i, j, sx, sz, sy}; }
   };
   std::vector<Share> shares_;
-  // The SIMD pair pass's scratch (pair_forces_simd()), in the quasi-2D model, whose rows form
-  // is the faster (docs/speed.md); the planar pass adds to zeroed forces.
+  // The SIMD pair pass's scratch (pair_forces_simd()); the scalar pass adds to zeroed forces.
   ForceRows rows_;
   bool uses_rows() const {
-    return config_.simd && p_.spatial;
+    return config_.simd;
   }
   bool dense_ = false;                // the one-thread pass's Share::dense
   bool shares_valid_ = false;         // built from pairs_ as it is now

@@ -328,18 +328,18 @@ double wall_elastic_energy(const ContactLaw& law, const Wall& wall, const Partic
   return e;
 }
 
-double* ForceRows::take(std::size_t n) {
-  if (rows_ < n) {
-    store_.assign(width * n + width, 0.0); // room to start at a 64-byte boundary
+double* ForceRows::take(std::size_t n, std::size_t w) {
+  if (room_ < n * w) {
+    store_.assign(n * w + 8, 0.0); // room to start at a 64-byte boundary
     const auto at = reinterpret_cast<std::uintptr_t>(store_.data());
     offset_ = ((64 - at % 64) % 64) / sizeof(double);
-    rows_ = n;
+    room_ = n * w;
   }
   return store_.data() + offset_;
 }
 
-double* ForceRows::ready(std::size_t n) {
-  return rows_ >= n && n > 0 ? store_.data() + offset_ : nullptr;
+double* ForceRows::ready(std::size_t n, std::size_t w) {
+  return room_ >= n * w && n > 0 ? store_.data() + offset_ : nullptr;
 }
 
 } // namespace silo

@@ -11,20 +11,22 @@
 
 namespace silo {
 
-// The scratch of the SIMD pair pass's rows (pair_forces_simd(), PairBatchArgs::rows): eight
-// doubles per particle, 64-byte aligned, zero between passes.
+// The scratch of the SIMD pair pass's rows (pair_forces_simd(), PairBatchArgs::rows): a row of
+// doubles per particle (eight in the quasi-2D model, four in the planar one: width()), 64-byte
+// aligned, zero between passes.
 class ForceRows {
 public:
-  static constexpr std::size_t width = 8;
-  // Room for n particles (all zero: pair_forces_simd() leaves them so); may reallocate, so
-  // not while a pass runs.
-  double* take(std::size_t n);
-  // The rows if they have room for n particles, else null (for a pass on several threads).
-  double* ready(std::size_t n);
+  static constexpr std::size_t width(bool spatial) { return spatial ? 8 : 4; }
+  // Room for n particles' rows of w doubles (all zero: pair_forces_simd() leaves them so); may
+  // reallocate, so not while a pass runs.
+  double* take(std::size_t n, std::size_t w);
+  // The rows if they have room for n particles' rows of w, else null (for a pass on several
+  // threads).
+  double* ready(std::size_t n, std::size_t w);
 
 private:
-  std::vector<double> store_; // the rows from the first 64-byte boundary in it
-  std::size_t offset_ = 0, rows_ = 0;
+  std::vector<double> store_;         // the rows from the first 64-byte boundary in it
+  std::size_t offset_ = 0, room_ = 0; // room_: doubles from there
 };
 
 // Adds the pair contact forces of every overlapping candidate to f, in list order (the list is

@@ -64,7 +64,7 @@ ContactStats pair_forces_simd(const ContactLaw& law, const ParticleState& p, Pai
     const std::size_t n = p.x.size();
     const std::size_t lo = std::min<std::size_t>(own.begin, n),
                       hi = std::min<std::size_t>(own.end, n);
-    if (full && p.spatial() && simd_width() == ForceRows::width) {
+    if (full && simd_width() == 8) { // (AVX-512's form)
       args.rows = rows, args.rows_begin = lo, args.rows_end = hi;
     } else {
       const ParticleForces part = f.sub(lo, std::max(lo, hi));

@@ -33,12 +33,12 @@ struct PairBatchArgs {
   // adds them.
   double *fx = nullptr, *fz = nullptr, *t = nullptr;
   double *fy = nullptr, *tx = nullptr, *tz = nullptr; // quasi-2D
-  // Null, or (AVX-512, quasi-2D) the sums gathered by particle in rows of eight doubles, one
-  // 64-byte line each: fx fz t fy tx tz and two zeros (ForceRows). A lane then adds its six
-  // sums with one vector load, addition and store per particle instead of six scalar ones, the
-  // same additions in the same order. The rows are zero on entry; at the end the kernel writes
-  // those of the particles rows_begin .. rows_end into fx .. tz (which it sets: zero plus the
-  // sums) and zeroes them again.
+  // Null, or (AVX-512) the sums gathered by particle in rows (ForceRows): in the quasi-2D model
+  // eight doubles, one 64-byte line, fx fz t fy tx tz and two zeros; in the planar model four,
+  // fx fz t and a zero. A lane then adds its sums with one vector load, addition and store per
+  // particle instead of six (three) scalar ones, the same additions in the same order. The rows
+  // are zero on entry; at the end the kernel writes those of the particles rows_begin ..
+  // rows_end into fx .. tz (which it sets: zero plus the sums) and zeroes them again.
   double* rows = nullptr;
   std::size_t rows_begin = 0, rows_end = 0;
   // The owned particles (Owned's begin, and end - begin), as pair_forces()' own.
@@ -267,10 +267,11 @@ std::size_t simd_width();
 // in list order (to the owned particles only), bit for bit. dense: PairBatchArgs::dense (the
 // same bits, at another speed; dense_pairs() says which is faster).
 //
-// rows: null (the forces are added to), or a scratch of zeros (ForceRows::take()), which it
-// leaves zero: then the owned particles' forces are set rather than added to, zero plus their
-// pairs' sums (the caller need not zero them), through the scratch where the instruction set
-// and the model have a rows form (PairBatchArgs::rows).
+// rows: null (the forces are added to), or a scratch of zeros with the model's rows
+// (ForceRows::take(n, ForceRows::width(spatial))), which it leaves zero: then the owned
+// particles' forces are set rather than added to, zero plus their pairs' sums (the caller need
+// not zero them), through the scratch where the instruction set has a rows form (AVX-512:
+// PairBatchArgs::rows).
 ContactStats pair_forces_simd(const ContactLaw& law, const ParticleState& p, PairListView list,
                               const ParticleForces& f, std::size_t begin, std::size_t end,
                               double dt, bool update_shear, Owned own = {}, bool dense = false,

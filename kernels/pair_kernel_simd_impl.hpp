@@ -118,28 +118,63 @@ template <int Imm>
   four(t1, t3, t5, t7, 1);
 }
 
-// PairBatchArgs::rows of the particles rows_begin .. rows_end written into fx .. tz, and
-// zeroed.
-inline void rows_to_forces(const PairBatchArgs& a) {
-  constexpr std::size_t W = ForceRows::width;
+// Four batches of 8 lanes' planar sums (fx, fz, t) as 8 rows of (fx fz t 0), row l lane l's:
+// rows 0 and 2, 4 and 6, 1 and 3, 5 and 7 in the halves of out[0 .. 4].
+[[gnu::always_inline]] inline void to_rows4(__m512d fx, __m512d fz, __m512d t, __m512d* out) {
+  const __m512d z = _mm512_setzero_pd();
+  const __m512d t0 = lo2(fx, fz), t1 = hi2(fx, fz), t2 = lo2(t, z), t3 = hi2(t, z);
+  const __m512i first = _mm512_set_epi64(11, 10, 3, 2, 9, 8, 1, 0); // pairs 0 and 1 of each
+  const __m512i second = _mm512_set_epi64(15, 14, 7, 6, 13, 12, 5, 4);
+  out[0] = _mm512_permutex2var_pd(t0, first, t2), out[1] = _mm512_permutex2var_pd(t0, second, t2);
+  out[2] = _mm512_permutex2var_pd(t1, first, t3), out[3] = _mm512_permutex2var_pd(t1, second, t3);
+}
+[[gnu::always_inline]] inline __m256d low4(__m512d v) {
+  return _mm512_castpd512_pd256(v);
+}
+[[gnu::always_inline]] inline __m256d high4(__m512d v) {
+  return _mm512_maskz_extractf64x4_pd(0xf, v, 1);
+}
+
+// PairBatchArgs::rows of the particles rows_begin .. rows_end written into fx .. tz (S: the
+// quasi-2D model's rows of eight, else the planar rows of four), and zeroed.
+template <bool S> inline void rows_to_forces(const PairBatchArgs& a) {
+  constexpr std::size_t R = ForceRows::width(S);
   std::size_t p = a.rows_begin;
   const __m512d zero = _mm512_setzero_pd();
-  for (; p + W <= a.rows_end; p += W) {
-    __m512d row[W], col[W];
-    for (std::size_t l = 0; l < W; ++l) {
-      row[l] = _mm512_load_pd(a.rows + W * (p + l));
-      _mm512_store_pd(a.rows + W * (p + l), zero);
+  for (; p + 8 <= a.rows_end; p += 8) {
+    if constexpr (S) {
+      __m512d row[8], col[8];
+      for (std::size_t l = 0; l < 8; ++l) {
+        row[l] = _mm512_load_pd(a.rows + R * (p + l));
+        _mm512_store_pd(a.rows + R * (p + l), zero);
+      }
+      transpose8(row, col);
+      _mm512_storeu_pd(a.fx + p, col[0]), _mm512_storeu_pd(a.fz + p, col[1]);
+      _mm512_storeu_pd(a.t + p, col[2]), _mm512_storeu_pd(a.fy + p, col[3]);
+      _mm512_storeu_pd(a.tx + p, col[4]), _mm512_storeu_pd(a.tz + p, col[5]);
+    } else {
+      __m512d two[4]; // rows 2k and 2k + 1: fx fz t 0 fx fz t 0
+      for (std::size_t k = 0; k < 4; ++k) {
+        two[k] = _mm512_loadu_pd(a.rows + R * (p + 2 * k)); // (an odd p: on a 32-byte edge)
+        _mm512_storeu_pd(a.rows + R * (p + 2 * k), zero);
+      }
+      // fx of four rows, then their fz; and their t (and four zeros)
+      const __m512i xz = _mm512_set_epi64(13, 9, 5, 1, 12, 8, 4, 0);
+      const __m512i tt = _mm512_set_epi64(15, 11, 7, 3, 14, 10, 6, 2);
+      const __m512d a0 = _mm512_permutex2var_pd(two[0], xz, two[1]);
+      const __m512d a1 = _mm512_permutex2var_pd(two[2], xz, two[3]);
+      const __m512d c0 = _mm512_permutex2var_pd(two[0], tt, two[1]);
+      const __m512d c1 = _mm512_permutex2var_pd(two[2], tt, two[3]);
+      constexpr int lo = _MM_SHUFFLE(1, 0, 1, 0), hi = _MM_SHUFFLE(3, 2, 3, 2);
+      _mm512_storeu_pd(a.fx + p, pick4<lo>(a0, a1)), _mm512_storeu_pd(a.fz + p, pick4<hi>(a0, a1));
+      _mm512_storeu_pd(a.t + p, pick4<lo>(c0, c1));
     }
-    transpose8(row, col);
-    _mm512_storeu_pd(a.fx + p, col[0]), _mm512_storeu_pd(a.fz + p, col[1]);
-    _mm512_storeu_pd(a.t + p, col[2]), _mm512_storeu_pd(a.fy + p, col[3]);
-    _mm512_storeu_pd(a.tx + p, col[4]), _mm512_storeu_pd(a.tz + p, col[5]);
   }
   for (; p < a.rows_end; ++p) {
-    double* row = a.rows + W * p;
+    double* row = a.rows + R * p;
     a.fx[p] = row[0], a.fz[p] = row[1], a.t[p] = row[2];
-    a.fy[p] = row[3], a.tx[p] = row[4], a.tz[p] = row[5];
-    std::fill(row, row + W, 0.0);
+    if constexpr (S) a.fy[p] = row[3], a.tx[p] = row[4], a.tz[p] = row[5];
+    std::fill(row, row + R, 0.0);
   }
 }
 #endif
@@ -444,20 +479,37 @@ add_lanes(const PairBatchArgs& a, const std::uint32_t* pi, const std::uint32_t* 
     }
   };
 #if defined(__AVX512F__)
-  if constexpr (S && W == ForceRows::width) {
+  if constexpr (W == 8) {
     if (a.rows) {
-      const VecB3<Arch> ti = neg(r.ci) * c.n_cross_ft, tj = neg(r.cj) * c.n_cross_ft;
-      const B fx = keep(c.force.x), fz = keep(c.force.z), fy = keep(c.force.y);
-      const __m512d on_i[6] = {fx, fz, keep(ti.y), fy, keep(ti.x), keep(ti.z)};
-      const __m512d on_j[6] = {neg(fx), neg(fz), keep(tj.y), neg(fy), keep(tj.x), keep(tj.z)};
-      __m512d row_i[W], row_j[W];
-      to_rows(on_i, row_i), to_rows(on_j, row_j);
-      auto add_row = [&](std::uint32_t q, __m512d v) {
-        double* row = a.rows + ForceRows::width * q;
-        _mm512_store_pd(row, _mm512_add_pd(_mm512_load_pd(row), v));
+      constexpr std::size_t R = ForceRows::width(S);
+      auto add_row = [&](std::uint32_t q, auto v) {
+        double* row = a.rows + R * q;
+        if constexpr (S)
+          _mm512_store_pd(row, _mm512_add_pd(_mm512_load_pd(row), v));
+        else
+          _mm256_store_pd(row, _mm256_add_pd(_mm256_load_pd(row), v));
       };
-      each_lane([&](std::size_t l) { add_row(pi[l], row_i[l]); },
-                [&](std::size_t l) { add_row(pj[l], row_j[l]); });
+      if constexpr (S) {
+        const VecB3<Arch> ti = neg(r.ci) * c.n_cross_ft, tj = neg(r.cj) * c.n_cross_ft;
+        const B fx = keep(c.force.x), fz = keep(c.force.z), fy = keep(c.force.y);
+        const __m512d on_i[6] = {fx, fz, keep(ti.y), fy, keep(ti.x), keep(ti.z)};
+        const __m512d on_j[6] = {neg(fx), neg(fz), keep(tj.y), neg(fy), keep(tj.x), keep(tj.z)};
+        __m512d row_i[W], row_j[W];
+        to_rows(on_i, row_i), to_rows(on_j, row_j);
+        each_lane([&](std::size_t l) { add_row(pi[l], row_i[l]); },
+                  [&](std::size_t l) { add_row(pj[l], row_j[l]); });
+      } else {
+        const B fx = keep(c.force.x), fz = keep(c.force.z);
+        __m512d two_i[4], two_j[4]; // lanes 0 2, 4 6, 1 3, 5 7 (to_rows4())
+        to_rows4(fx, fz, keep(neg(r.ci) * c.n_cross_ft), two_i);
+        to_rows4(neg(fx), neg(fz), keep(neg(r.cj) * c.n_cross_ft), two_j);
+        auto row = [](const __m512d* two, std::size_t l) {
+          const __m512d v = two[(l & 1) * 2 + (l >> 2)];
+          return (l & 2) ? high4(v) : low4(v);
+        };
+        each_lane([&](std::size_t l) { add_row(pi[l], row(two_i, l)); },
+                  [&](std::size_t l) { add_row(pj[l], row(two_j, l)); });
+      }
       return;
     }
   }
@@ -998,17 +1050,16 @@ template <class Arch> std::size_t CandidateKernel::operator()(Arch, const Candid
 template <class Arch>
 ContactStats PairKernel::operator()(Arch, const ContactLaw& law, const PairBatchArgs& a) const {
   const bool owners = a.own_begin != 0 || a.own_span != UINT32_MAX;
-  if (a.y) {
-    const ContactStats stats =
-        owners ? pair_batches<Arch, true, true>(law, a) : pair_batches<Arch, true, false>(law, a);
+  const bool spatial = a.y != nullptr;
+  const ContactStats stats = spatial ? (owners ? pair_batches<Arch, true, true>(law, a)
+                                               : pair_batches<Arch, true, false>(law, a))
+                                     : (owners ? pair_batches<Arch, false, true>(law, a)
+                                               : pair_batches<Arch, false, false>(law, a));
 #if defined(__AVX512F__)
-    if constexpr (std::is_same_v<Arch, xsimd::avx512f>)
-      if (a.rows) rows_to_forces(a);
+  if constexpr (std::is_same_v<Arch, xsimd::avx512f>)
+    if (a.rows) spatial ? rows_to_forces<true>(a) : rows_to_forces<false>(a);
 #endif
-    return stats;
-  }
-  return owners ? pair_batches<Arch, false, true>(law, a)
-                : pair_batches<Arch, false, false>(law, a);
+  return stats;
 }
 
 } // namespace silo

@@ -154,8 +154,7 @@ TEST_CASE("owned ranges: each particle's pair forces bit for bit those of one pa
           WARN("instruction set " << arch << " not on this machine: its kernel is not tested");
           continue;
         }
-        if (with_rows && arch == 2 && !spatial) continue; // (the kernel's rows: quasi-2D only)
-        double* const rows = with_rows ? scratch.take(n) : nullptr;
+        double* const rows = with_rows ? scratch.take(n, ForceRows::width(spatial)) : nullptr;
         Cluster c = base;
         std::vector<double> g[6];
         for (auto& v : g) v.assign(n, with_rows ? std::nan("") : 0.0);
@@ -182,8 +181,7 @@ TEST_CASE("owned ranges: each particle's pair forces bit for bit those of one pa
           else if (arch == 1)
             st = by_arch<xsimd::avx2>(law, c, list, f, dt, own, dense);
           else if (arch == 2)
-            st = by_arch<xsimd::avx512f>(law, c, list, f, dt, own, dense,
-                                         with_rows && spatial ? rows : nullptr);
+            st = by_arch<xsimd::avx512f>(law, c, list, f, dt, own, dense, rows);
           else
             st = simd ? pair_forces_simd(law, c.state(), list, f, 0, si.size(), dt, true, own,
                                          dense, rows)
@@ -204,7 +202,7 @@ TEST_CASE("owned ranges: each particle's pair forces bit for bit those of one pa
              << " owners, first cut " << cuts[1]);
         if (cuts.size() > 2) CHECK(copies > c.i.size()); // pairs across owners ran in both
         if (with_rows)
-          CHECK(std::all_of(rows, rows + ForceRows::width * n, [](double v) {
+          CHECK(std::all_of(rows, rows + ForceRows::width(spatial) * n, [](double v) {
             return std::memcmp(&v, &zero_bits, 8) == 0; // left +0 for the next pass
           }));
         for (int k = 0; k < (spatial ? 6 : 3); ++k)
