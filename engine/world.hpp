@@ -51,6 +51,10 @@ struct WorldConfig {
   // The share of a list's candidates in contact from which the SIMD law runs in place on every
   // lane rather than on the contacts gathered first (dense_pairs(); the same bits either way).
   double dense_from = 0.8;
+  // The SIMD pair pass sums into rows by particle (ForceRows; on AVX-512, where a lane adds
+  // its sums with one vector operation instead of one scalar one per component) rather than
+  // into the force arrays (the same bits either way).
+  bool force_rows = true;
 };
 
 // The scene's names of the pair orders: "auto", "list", "memory" (false for any other name).
@@ -326,7 +330,7 @@ private:
   // The SIMD pair pass's scratch (pair_forces_simd()); the scalar pass adds to zeroed forces.
   ForceRows rows_;
   bool uses_rows() const {
-    return config_.simd;
+    return config_.simd && config_.force_rows;
   }
   bool dense_ = false;                // the one-thread pass's Share::dense
   bool shares_valid_ = false;         // built from pairs_ as it is now

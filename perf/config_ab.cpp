@@ -7,7 +7,7 @@
 //   config_ab SCENE.toml --a KEY=VALUE --b KEY=VALUE [--steps N] [--block K]
 //
 // Keys: pair_order = auto|list|memory, simd = 0|1, common_sizes = 0|1, dense_from = FRACTION,
-// memory_order_lasting = STEPS
+// memory_order_lasting = STEPS, force_rows = 0|1
 // (add a key where a new setting needs a measure). The threads are OMP_NUM_THREADS. The scene's
 // sort_every is kept (both worlds sort alike).
 #include <algorithm>
@@ -28,7 +28,7 @@ namespace {
       stderr,
       "config_ab: %s\nusage: config_ab SCENE.toml --a KEY=VALUE --b KEY=VALUE "
       "[--steps N] [--block K]\n  keys: pair_order=auto|list|memory, simd=0|1, common_sizes=0|1, "
-      "dense_from=FRACTION, memory_order_lasting=STEPS\n",
+      "dense_from=FRACTION, memory_order_lasting=STEPS, force_rows=0|1\n",
       why.c_str());
   std::exit(2);
 }
@@ -55,6 +55,9 @@ void apply_setting(WorldConfig& c, const std::string& setting) {
     if (value.empty() || *end)
       usage("memory_order_lasting is a count of steps, not '" + value + "'");
     c.memory_order_lasting = n;
+  } else if (key == "force_rows") {
+    if (value != "0" && value != "1") usage("force_rows is 0 or 1, not '" + value + "'");
+    c.force_rows = value == "1";
   } else if (key == "simd") {
     if (value != "0" && value != "1") usage("simd is 0 or 1, not '" + value + "'");
     c.simd = value == "1";

@@ -231,9 +231,11 @@ int main(int argc, char** argv) {
     const ContactLaw law = mix(Material{}, Material{});
     std::printf("| pair kernel | ns per candidate pair | ns per contact | contacts |\n"
                 "|---|---|---|---|\n");
-    for (int mode = 0; mode < 2; ++mode) { // scalar, SIMD
+    ForceRows rows;
+    for (int mode = 0; mode < 3; ++mode) { // scalar, SIMD, SIMD with the rows (as World runs it)
       double best = 1e300;
       ContactStats st;
+      double* const scratch = mode == 2 ? rows.take(c.x.size(), ForceRows::width(false)) : nullptr;
       for (int rep = 0; rep < 50; ++rep) {
         Pairs w = c;
         const ParticleState s{w.x, w.z, w.vx, w.vz, w.w, w.r, w.m};
@@ -241,11 +243,12 @@ int main(int argc, char** argv) {
         const PairListView l{w.i, w.j, w.sx, w.sz};
         const double t0 = now();
         st = mode == 0 ? pair_forces(law, s, l, f, 1e-5, true)
-                       : pair_forces_simd(law, s, l, f, 0, n, 1e-5, true);
+                       : pair_forces_simd(law, s, l, f, 0, n, 1e-5, true, {}, false, scratch);
         best = std::min(best, now() - t0);
       }
-      const std::string name =
-          mode == 0 ? std::string("scalar (pair_forces)") : simd_arch() + " (pair_forces_simd)";
+      const std::string name = mode == 0   ? std::string("scalar (pair_forces)")
+                               : mode == 1 ? simd_arch() + " (pair_forces_simd)"
+                                           : simd_arch() + " (pair_forces_simd, force rows)";
       std::printf("| %s | %.2f | %.2f | %llu of %zu |\n", name.c_str(), 1e9 * best / double(n),
                   1e9 * best / double(st.contacts), (unsigned long long)st.contacts, n);
     }
