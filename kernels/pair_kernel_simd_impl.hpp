@@ -118,8 +118,9 @@ template <int Imm>
   four(t1, t3, t5, t7, 1);
 }
 
-// Four batches of 8 lanes' planar sums (fx, fz, t) as 8 rows of (fx fz t 0), row l lane l's:
-// rows 0 and 2, 4 and 6, 1 and 3, 5 and 7 in the halves of out[0 .. 4].
+// Three batches of 8 lanes' planar sums (fx, fz, t) as 8 rows of (fx fz t 0), row l lane l's:
+// rows 0 and 2 in the low and high half of out[0], 4 and 6 in out[1], 1 and 3 in out[2], 5 and
+// 7 in out[3].
 [[gnu::always_inline]] inline void to_rows4(__m512d fx, __m512d fz, __m512d t, __m512d* out) {
   const __m512d z = _mm512_setzero_pd();
   const __m512d t0 = lo2(fx, fz), t1 = hi2(fx, fz), t2 = lo2(t, z), t3 = hi2(t, z);
