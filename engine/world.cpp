@@ -480,9 +480,8 @@ void World::build_shares(std::size_t nt) {
       if (spatial) s.sy[q] = v.sy[k];
     }
   }
-  if (uses_rows())
-    rows_.take(n,
-               ForceRows::width(p_.spatial)); // (on the calling thread: the shares' passes use it)
+  // The rows' room taken here, on the calling thread: the shares' passes only use it.
+  if (uses_rows()) rows_.take(n, ForceRows::width(p_.spatial));
   shares_valid_ = true;
   shares_ahead_ = false;
 }
