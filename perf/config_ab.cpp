@@ -7,15 +7,21 @@
 //   config_ab SCENE.toml --a KEY=VALUE --b KEY=VALUE [--steps N] [--block K]
 //
 // Keys: pair_order = auto|list|memory, simd = 0|1, common_sizes = 0|1, dense_from = FRACTION,
-// memory_order_lasting = STEPS, force_rows = 0|1
-// (add a key where a new setting needs a measure). The threads are OMP_NUM_THREADS. The scene's
-// sort_every is kept (both worlds sort alike).
+// memory_order_lasting = STEPS, force_rows = 0|1, threads = N
+// (add a key where a new setting needs a measure). The threads are OMP_NUM_THREADS, or for a
+// side with threads = N, N (set before each of its blocks): --a threads=1 --b threads=2 times
+// the speed-up from one thread to two in one process, the swings of the machine's speed falling
+// on both alike, and checks that the two end in the same bits. The scene's sort_every is kept
+// (both worlds sort alike).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <string>
 #include <vector>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #include "run.hpp"
 
@@ -28,17 +34,26 @@ namespace {
       stderr,
       "config_ab: %s\nusage: config_ab SCENE.toml --a KEY=VALUE --b KEY=VALUE "
       "[--steps N] [--block K]\n  keys: pair_order=auto|list|memory, simd=0|1, common_sizes=0|1, "
-      "dense_from=FRACTION, memory_order_lasting=STEPS, force_rows=0|1\n",
+      "dense_from=FRACTION, memory_order_lasting=STEPS, force_rows=0|1, threads=N\n",
       why.c_str());
   std::exit(2);
 }
 
-// The setting key=value applied to c.
-void apply_setting(WorldConfig& c, const std::string& setting) {
+// The setting key=value applied to c, or (threads) to the side's thread count.
+void apply_setting(WorldConfig& c, int& threads, const std::string& setting) {
   const auto eq = setting.find('=');
   if (eq == std::string::npos) usage("a setting is KEY=VALUE, not '" + setting + "'");
   const std::string key = setting.substr(0, eq), value = setting.substr(eq + 1);
-  if (key == "pair_order") {
+  if (key == "threads") {
+    char* end = nullptr;
+    const long n = std::strtol(value.c_str(), &end, 10);
+    if (value.empty() || *end || n < 1 || n > 1024)
+      usage("threads is a count from 1 to 1024, not '" + value + "'");
+#ifndef _OPENMP
+    if (n != 1) usage("threads above 1 need a build with OpenMP");
+#endif
+    threads = int(n);
+  } else if (key == "pair_order") {
     if (!pair_order_named(value, c.pair_order))
       usage("pair_order is auto, list or memory, not '" + value + "'");
   } else if (key == "common_sizes") {
@@ -104,14 +119,28 @@ int main(int argc, char** argv) {
   if (scene_path.empty() || sa.empty() || sb.empty()) usage("a scene, --a and --b are needed");
   if (block == 0 || steps < 2 * block) usage("--steps must hold two blocks of at least one step");
   const Scene scene = load_scene(scene_path);
-  World a = make_world(scene, [&](WorldConfig& c) { apply_setting(c, sa); });
-  World b = make_world(scene, [&](WorldConfig& c) { apply_setting(c, sb); });
-  for (World* w : {&a, &b})
+  int threads_a = 0, threads_b = 0; // 0: OMP_NUM_THREADS
+  World a = make_world(scene, [&](WorldConfig& c) { apply_setting(c, threads_a, sa); });
+  World b = make_world(scene, [&](WorldConfig& c) { apply_setting(c, threads_b, sb); });
+#ifdef _OPENMP
+  const int threads_default = omp_get_max_threads();
+#endif
+  auto use_threads = [&](int n) {
+#ifdef _OPENMP
+    omp_set_num_threads(n > 0 ? n : threads_default);
+#else
+    (void)n;
+#endif
+  };
+  for (World* w : {&a, &b}) {
+    use_threads(w == &a ? threads_a : threads_b);
     if (auto f = w->setup_forces(); f.failed)
       return std::fprintf(stderr, "%s\n", f.what.c_str()), 3;
+  }
 
   std::uint64_t done_a = 0, done_b = 0;
   auto run = [&](World& w, std::uint64_t& done) {
+    use_threads(&w == &a ? threads_a : threads_b);
     std::uint64_t left = block;
     // Before step k (from 1), as run_scene() sorts: also where k begins a block.
     auto sort_due = [&] {
