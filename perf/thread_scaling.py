@@ -12,8 +12,17 @@ per round and as the median over the rounds, and with each count at its fastest 
 
 The packing is settled once per model and size (out/packing_MODEL_N.bin; the quasi-2D one
 takes a few minutes). docs/speed.md has the committed results.
+
+    python3 perf/thread_scaling.py --in-process [--model ...] [--particles ...] [--rounds 3]
+
+times the counts against the first in one process instead (perf/config_ab with threads=N on
+each side, blocks of 100 steps in turn, so that the machine's swings, which last seconds and
+fall unevenly on whole runs, fall on both counts alike; the two must end in the same bits), on
+the explicit scenes of perf/liggghts_compare.py made from the same packing (a bed, and a
+discharge without re-insertion, 4000 steps each, skin 0.1 d): the speed-up per run as the
+median over its pairs of blocks.
 """
-import argparse, json, os, statistics, subprocess
+import argparse, json, os, re, statistics, subprocess, sys
 
 
 def scene(model, n, steps):
@@ -32,6 +41,7 @@ def main():
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--threads", default="1,2")
     ap.add_argument("--out", default="runs/threads")
+    ap.add_argument("--in-process", action="store_true")
     a = ap.parse_args()
     threads = [int(t) for t in a.threads.split(",")]
     os.makedirs(a.out, exist_ok=True)
@@ -44,6 +54,8 @@ def main():
     if not os.path.exists(packing):
         subprocess.run([silo, toml, "--quiet", "--save-packing", packing, "--out",
                         os.path.join(a.out, f"settle_{tag}")], check=True, capture_output=True)
+    if a.in_process:
+        return in_process(a, threads, tag, packing)
     rates = {t: [] for t in threads}
     for _ in range(a.rounds):
         for t in threads:
@@ -67,6 +79,34 @@ def main():
     print()
     print("each at its fastest run: " + ", ".join(
         f"{t} threads {max(rates[t]):.3g} ({max(rates[t]) / max(rates[base]):.2f})" for t in threads))
+
+
+def in_process(a, threads, tag, packing):
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import liggghts_compare as lc
+    lc.W_D, lc.N = 50.0 * a.particles / 5000, a.particles  # the silo of scene() above
+    out = os.path.join(a.out, f"decks_{tag}")
+    rows = lc.settled_packing(a.build, out, a.model, packing)
+    ab = os.path.join(a.build, "perf", "config_ab")
+    base = threads[0]
+    print(f"{a.model}, {a.particles} particles, in one process (config_ab), {a.rounds} runs each")
+    print()
+    print("| scene | threads | speed-up per run (median of its pairs of blocks) | median |")
+    print("|---|---|---|---|")
+    for kind in ("bed", "discharge"):
+        deck = os.path.join(out, f"{kind}.toml")
+        lc.silo_scene(rows, kind, 4000, deck, a.model)
+        for t in threads[1:]:
+            ups = []
+            for _ in range(a.rounds):
+                r = subprocess.run([ab, deck, "--a", f"threads={base}", "--b", f"threads={t}",
+                                    "--steps", "4000"], capture_output=True, text=True)
+                if r.returncode != 0:
+                    sys.exit(f"thread_scaling.py: config_ab failed on {deck}:\n{r.stdout}{r.stderr}")
+                ups.append(1.0 / float(re.search(r"per pair of blocks median ([0-9.]+)",
+                                                 r.stdout).group(1)))
+            print(f"| {kind} | {base} to {t} | {', '.join(f'{u:.2f}' for u in ups)} | "
+                  f"{statistics.median(ups):.2f} |")
 
 
 if __name__ == "__main__":
