@@ -29,7 +29,8 @@ namespace {
 using Order = WorldConfig::PairOrder;
 
 World bed(bool simd, bool spatial, std::size_t n = 20000, Order order = Order::automatic,
-          bool one = false, std::uint64_t lasting = WorldConfig{}.memory_order_lasting) {
+          bool one = false, std::uint64_t lasting = WorldConfig{}.memory_order_lasting,
+          bool force_rows = true) {
   const double d = 1e-3, a = 0.9995 * d, hz = a * std::sqrt(3.0) / 2;
   const std::size_t per_row = 100;
   std::mt19937_64 g(5);
@@ -66,6 +67,7 @@ World bed(bool simd, bool spatial, std::size_t n = 20000, Order order = Order::a
   c.simd = simd;
   c.pair_order = order;
   c.memory_order_lasting = lasting;
+  c.force_rows = force_rows;
   return World(std::move(p), walls, c);
 }
 
@@ -265,6 +267,44 @@ TEST_CASE("1, 2 and 3 threads and the scalar kernel give the same bits", "[engin
   }
   const auto scalar = state_after(2, false);
   CHECK(std::memcmp(one.data(), scalar.data(), one.size() * sizeof(double)) == 0);
+#ifdef _OPENMP
+  omp_set_num_threads(omp_get_num_procs());
+#endif
+}
+
+TEST_CASE("the SIMD pass without the force rows gives their bits and the scalar kernel's, on "
+          "1-3 threads",
+          "[engine][threads]") {
+  // WorldConfig::force_rows = false: the SIMD pass adds to the force arrays, which World
+  // zeroes first (the path of AVX2 and SSE2, which have no rows form, and of a user who turns
+  // them off); on AVX-512 the default takes the rows. Small beds (3000 particles, past the
+  // size that threads share), in the list's order and in memory order (a sort at step 60 in
+  // both), so that both forms of the SIMD law (in place and on the contacts only) run.
+  for (const bool spatial : {false, true})
+    for (const Order order : {Order::list, Order::memory}) {
+      INFO((spatial ? "quasi-2D" : "planar") << (order == Order::list ? ", list" : ", memory"));
+      auto after = [&](int threads, bool simd, bool rows) {
+        use_threads(threads);
+        World w = bed(simd, spatial, 3000, order, false, WorldConfig{}.memory_order_lasting, rows);
+        REQUIRE_FALSE(w.setup_forces().failed);
+        run_steps(
+            w, 120, false,
+            [&](int s) {
+              if (s == 60) w.sort_by_cells();
+            },
+            [](int) {});
+        return bits(w, spatial);
+      };
+      const auto scalar = after(1, false, false);
+      CHECK(scalar.back() > 4000); // contacts: a loaded bed
+      for (const int threads : {1, 2, 3})
+        for (const bool rows : {false, true}) {
+          INFO(threads << " threads, rows " << rows);
+          const auto simd = after(threads, true, rows);
+          REQUIRE(simd.size() == scalar.size());
+          CHECK(std::memcmp(simd.data(), scalar.data(), scalar.size() * sizeof(double)) == 0);
+        }
+    }
 #ifdef _OPENMP
   omp_set_num_threads(omp_get_num_procs());
 #endif
