@@ -7,12 +7,12 @@
 //   config_ab SCENE.toml --a KEY=VALUE --b KEY=VALUE [--steps N] [--block K]
 //
 // Keys: pair_order = auto|list|memory, simd = 0|1, common_sizes = 0|1, dense_from = FRACTION,
-// memory_order_lasting = STEPS, force_rows = 0|1, threads = N
-// (add a key where a new setting needs a measure). The threads are OMP_NUM_THREADS, or for a
-// side with threads = N, N (set before each of its blocks): --a threads=1 --b threads=2 times
-// the speed-up from one thread to two in one process, the swings of the machine's speed falling
-// on both alike, and checks that the two end in the same bits. The scene's sort_every is kept
-// (both worlds sort alike).
+// memory_order_lasting = STEPS, force_rows = 0|1, rows_behind = 0|1, threads = N; several
+// settings on a side separated by commas (add a key where a new setting needs a measure).
+// The threads are OMP_NUM_THREADS, or for a side with threads = N, N (set before each of its
+// blocks): --a threads=1 --b threads=2 times the speed-up from one thread to two in one
+// process, the swings of the machine's speed falling on both alike, and checks that the two
+// end in the same bits. The scene's sort_every is kept (both worlds sort alike).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -34,13 +34,14 @@ namespace {
       stderr,
       "config_ab: %s\nusage: config_ab SCENE.toml --a KEY=VALUE --b KEY=VALUE "
       "[--steps N] [--block K]\n  keys: pair_order=auto|list|memory, simd=0|1, common_sizes=0|1, "
-      "dense_from=FRACTION, memory_order_lasting=STEPS, force_rows=0|1, threads=N\n",
+      "dense_from=FRACTION, memory_order_lasting=STEPS, force_rows=0|1, rows_behind=0|1, threads=N "
+      "(KEY=VALUE,KEY=VALUE: several)\n",
       why.c_str());
   std::exit(2);
 }
 
 // The setting key=value applied to c, or (threads) to the side's thread count.
-void apply_setting(WorldConfig& c, int& threads, const std::string& setting) {
+void apply_one(WorldConfig& c, int& threads, const std::string& setting) {
   const auto eq = setting.find('=');
   if (eq == std::string::npos) usage("a setting is KEY=VALUE, not '" + setting + "'");
   const std::string key = setting.substr(0, eq), value = setting.substr(eq + 1);
@@ -73,11 +74,25 @@ void apply_setting(WorldConfig& c, int& threads, const std::string& setting) {
   } else if (key == "force_rows") {
     if (value != "0" && value != "1") usage("force_rows is 0 or 1, not '" + value + "'");
     c.force_rows = value == "1";
+  } else if (key == "rows_behind") {
+    if (value != "0" && value != "1") usage("rows_behind is 0 or 1, not '" + value + "'");
+    c.rows_behind = value == "1";
   } else if (key == "simd") {
     if (value != "0" && value != "1") usage("simd is 0 or 1, not '" + value + "'");
     c.simd = value == "1";
   } else {
     usage("unknown key '" + key + "'");
+  }
+}
+
+// Settings separated by commas (KEY=VALUE,KEY=VALUE), applied in order.
+void apply_setting(WorldConfig& c, int& threads, const std::string& settings) {
+  std::size_t at = 0;
+  for (;;) {
+    const std::size_t comma = settings.find(',', at);
+    apply_one(c, threads, settings.substr(at, comma - at));
+    if (comma == std::string::npos) return;
+    at = comma + 1;
   }
 }
 
