@@ -452,7 +452,7 @@ void World::build_shares(std::size_t nt) {
   if (by_memory) order_pairs();
   const auto pi = pairs_.first(), pj = pairs_.second();
   const auto v = pairs_.view();
-  const bool spatial = p_.spatial, behind = uses_rows() && config_.rows_behind;
+  const bool spatial = p_.spatial;
   const std::size_t np = pi.size();
 #pragma omp parallel for schedule(static, 1) num_threads(nt) if (nt > 1)
   for (std::size_t t = 0; t < nt; ++t) {
@@ -479,7 +479,6 @@ void World::build_shares(std::size_t nt) {
       s.sx[q] = v.sx[k], s.sz[q] = v.sz[k];
       if (spatial) s.sy[q] = v.sy[k];
     }
-    if (behind) s.ready.build(s.i, s.j, s.lo, s.hi);
   }
   // The rows' room taken here, on the calling thread: the shares' passes only use it.
   if (uses_rows()) rows_.take(n, ForceRows::width(p_.spatial));
@@ -601,8 +600,7 @@ void World::share_forces(std::size_t t, bool update_shear, bool watching) {
   const ContactStats ps =
       config_.simd
           ? pair_forces_simd(config_.pair_law, state, sh.view(), forces, 0, sh.i.size(), config_.dt,
-                             update_shear, own, sh.dense, rows,
-                             config_.rows_behind ? &sh.ready : nullptr)
+                             update_shear, own, sh.dense, rows)
           : pair_forces(config_.pair_law, state, sh.view(), forces, config_.dt, update_shear, own);
   sh.dense = dense_pairs(ps.contacts, sh.i.size(), config_.dense_from);
   merge(range_stats_[t], ps);
@@ -674,8 +672,7 @@ StepFailure World::compute_forces(bool update_shear, const Scan* scanned, bool s
     range_stats_[0] =
         config_.simd
             ? pair_forces_simd(config_.pair_law, kernel_state(), list, forces, 0, list.i.size(),
-                               config_.dt, update_shear, {}, dense_, rows,
-                               by_memory && config_.rows_behind ? &shares_[0].ready : nullptr)
+                               config_.dt, update_shear, {}, dense_, rows)
             : pair_forces(config_.pair_law, p_.state(), list, forces, config_.dt, update_shear);
     dense_ = dense_pairs(range_stats_[0].contacts, list.i.size(), config_.dense_from);
     range_walls(0, 0, n, update_shear);

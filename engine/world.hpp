@@ -55,10 +55,6 @@ struct WorldConfig {
   // its sums with one vector operation instead of one scalar one per component) rather than
   // into the force arrays (the same bits either way).
   bool force_rows = true;
-  // With the rows and shares (memory order, or several threads), the rows complete behind the
-  // sweep are written into the forces there, while in cache, rather than all at the pass's end
-  // (RowsReady; the same bits either way).
-  bool rows_behind = true;
 };
 
 // The scene's names of the pair orders: "auto", "list", "memory" (false for any other name).
@@ -327,7 +323,6 @@ private:
     std::vector<std::uint32_t> i, j, at; // at: the pair's index in pairs_
     std::vector<double> sx, sz, sy;      // sy: quasi-2D only
     bool dense = false;                  // the SIMD law in place (dense_pairs() of the last pass)
-    RowsReady ready;                     // when its rows are complete (with uses_rows())
     Owned owned() const { return {lo, hi}; }
     PairListView view() { return {i, j, sx, sz, sy}; }
   };

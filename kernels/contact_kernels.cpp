@@ -338,23 +338,6 @@ double* ForceRows::take(std::size_t n, std::size_t w) {
   return store_.data() + offset_;
 }
 
-void RowsReady::build(std::span<const std::uint32_t> i, std::span<const std::uint32_t> j,
-                      std::uint32_t lo, std::uint32_t hi) {
-  const std::size_t m = i.size(), span = hi - lo;
-  last_.assign(span, 0u);
-  for (std::size_t q = 0; q < m; ++q) {
-    if (i[q] - lo < span) last_[i[q] - lo] = std::uint32_t(q + 1);
-    if (j[q] - lo < span) last_[j[q] - lo] = std::uint32_t(q + 1);
-  }
-  ready.resize(m / block);
-  std::uint32_t p = lo;
-  for (std::size_t b = 0; b < ready.size(); ++b) {
-    const std::size_t end = (b + 1) * block; // pairs [0, end) added: complete where last < end
-    while (p < hi && last_[p - lo] <= end) ++p;
-    ready[b] = p;
-  }
-}
-
 double* ForceRows::ready(std::size_t n, std::size_t w) {
   return room_ >= n * w && n > 0 ? store_.data() + offset_ : nullptr;
 }

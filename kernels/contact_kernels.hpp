@@ -29,21 +29,6 @@ private:
   std::size_t offset_ = 0, room_ = 0; // room_: doubles from there
 };
 
-// When a pass's rows are complete (PairBatchArgs::rows_ready): for a list of pairs i, j and the
-// particles [lo, hi) a pass owns, ready[b] is the first owned particle p such that some
-// particle of [lo, p] has a pair at or after (b + 1) block in the list (hi if none), for every
-// whole block of the list. A pass over the list, made with it (World's shares) and valid while
-// the list's particles stay as they are.
-struct RowsReady {
-  static constexpr std::size_t block = 256; // pairs: a multiple of every batch width
-  std::vector<std::uint32_t> ready;
-  void build(std::span<const std::uint32_t> i, std::span<const std::uint32_t> j, std::uint32_t lo,
-             std::uint32_t hi);
-
-private:
-  std::vector<std::uint32_t> last_; // by owned particle: its last pair's position + 1 (0: none)
-};
-
 // Adds the pair contact forces of every overlapping candidate to f, in list order (the list is
 // sorted by stable particle ids, so each particle sums its forces in an order that does not
 // depend on memory layout). Zeroes the shear of candidates that do not overlap. (The SIMD

@@ -52,8 +52,7 @@ PairBatchArgs pair_args(const ParticleState& p, PairListView list, std::size_t b
 
 ContactStats pair_forces_simd(const ContactLaw& law, const ParticleState& p, PairListView list,
                               const ParticleForces& f, std::size_t begin, std::size_t end,
-                              double dt, bool update_shear, Owned own, bool dense, double* rows,
-                              const RowsReady* ready) {
+                              double dt, bool update_shear, Owned own, bool dense, double* rows) {
   static auto kernel = xsimd::dispatch<Archs>(PairKernel{});
   const std::size_t full = (end - begin) - (end - begin) % simd_width();
   PairBatchArgs args = pair_args(p, list, begin, full, dt, update_shear);
@@ -67,8 +66,6 @@ ContactStats pair_forces_simd(const ContactLaw& law, const ParticleState& p, Pai
                       hi = std::min<std::size_t>(own.end, n);
     if (full && simd_width() == 8) { // (AVX-512's form)
       args.rows = rows, args.rows_begin = lo, args.rows_end = hi;
-      if (ready && begin == 0)
-        args.rows_ready = ready->ready.data(), args.rows_block = RowsReady::block;
     } else {
       const ParticleForces part = f.sub(lo, std::max(lo, hi));
       for (auto* v : {&part.fx, &part.fz, &part.t, &part.fy, &part.tx, &part.tz})

@@ -41,13 +41,6 @@ struct PairBatchArgs {
   // rows_end into fx .. tz (which it sets: zero plus the sums) and zeroes them again.
   double* rows = nullptr;
   std::size_t rows_begin = 0, rows_end = 0;
-  // Null, or (with rows, and begin 0) when each particle's row is complete: once the pairs
-  // [0, (b + 1) rows_block) have been added, no later pair adds to the particles rows_begin ..
-  // rows_ready[b] (ascending in b; RowsReady). The kernel then writes and zeroes those rows
-  // behind its sweep, while they are still in cache, instead of all of them at the end (the
-  // same values: a row written is complete).
-  const std::uint32_t* rows_ready = nullptr;
-  std::size_t rows_block = 0;
   // The owned particles (Owned's begin, and end - begin), as pair_forces()' own.
   std::uint32_t own_begin = 0, own_span = UINT32_MAX;
   // How the law runs (the same bits either way): on every lane of each batch that has a
@@ -279,12 +272,10 @@ std::size_t simd_width();
 // particles' forces are set rather than added to, zero plus their pairs' sums (the caller need
 // not zero them), through the scratch where the instruction set has a rows form (AVX-512:
 // PairBatchArgs::rows).
-//
-// ready: null, or the list's RowsReady for the owned particles (used with rows from begin 0).
 ContactStats pair_forces_simd(const ContactLaw& law, const ParticleState& p, PairListView list,
                               const ParticleForces& f, std::size_t begin, std::size_t end,
                               double dt, bool update_shear, Owned own = {}, bool dense = false,
-                              double* rows = nullptr, const RowsReady* ready = nullptr);
+                              double* rows = nullptr);
 
 // Whether the law is faster in place on every lane (PairBatchArgs::dense) for a list with that
 // many contacts among its candidates (from the last pass): from 80 % of them in contact. (On

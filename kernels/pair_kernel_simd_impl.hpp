@@ -136,14 +136,13 @@ template <int Imm>
   return _mm512_maskz_extractf64x4_pd(0xf, v, 1);
 }
 
-// PairBatchArgs::rows of the particles begin .. end written into fx .. tz (S: the quasi-2D
-// model's rows of eight, else the planar rows of four), and zeroed.
-template <bool S>
-inline void rows_to_forces(const PairBatchArgs& a, std::size_t begin, std::size_t end) {
+// PairBatchArgs::rows of the particles rows_begin .. rows_end written into fx .. tz (S: the
+// quasi-2D model's rows of eight, else the planar rows of four), and zeroed.
+template <bool S> inline void rows_to_forces(const PairBatchArgs& a) {
   constexpr std::size_t R = ForceRows::width(S);
-  std::size_t p = begin;
+  std::size_t p = a.rows_begin;
   const __m512d zero = _mm512_setzero_pd();
-  for (; p + 8 <= end; p += 8) {
+  for (; p + 8 <= a.rows_end; p += 8) {
     if constexpr (S) {
       __m512d row[8], col[8];
       for (std::size_t l = 0; l < 8; ++l) {
@@ -172,7 +171,7 @@ inline void rows_to_forces(const PairBatchArgs& a, std::size_t begin, std::size_
       _mm512_storeu_pd(a.t + p, pick4<lo>(c0, c1));
     }
   }
-  for (; p < end; ++p) {
+  for (; p < a.rows_end; ++p) {
     double* row = a.rows + R * p;
     a.fx[p] = row[0], a.fz[p] = row[1], a.t[p] = row[2];
     if constexpr (S) a.fy[p] = row[3], a.tx[p] = row[4], a.tz[p] = row[5];
@@ -180,28 +179,6 @@ inline void rows_to_forces(const PairBatchArgs& a, std::size_t begin, std::size_
   }
 }
 #endif
-
-// The pass's rows (PairBatchArgs::rows) written into the forces and zeroed: those complete
-// behind the sweep (retire(): the pairs [0, added) have been added), the rest at the end
-// (finish()). Nothing without rows.
-template <class Arch, bool S> struct RowsBehind {
-  const PairBatchArgs& a;
-  std::size_t done;
-  explicit RowsBehind(const PairBatchArgs& args) : a(args), done(args.rows_begin) {}
-  void write(std::size_t upto) {
-#if defined(__AVX512F__)
-    if constexpr (std::is_same_v<Arch, xsimd::avx512f>)
-      if (a.rows && upto > done) rows_to_forces<S>(a, done, upto), done = upto;
-#endif
-    (void)upto;
-  }
-  void retire(std::size_t added) {
-    if (a.rows_ready && added >= a.rows_block) write(a.rows_ready[added / a.rows_block - 1]);
-  }
-  void finish() {
-    write(a.rows_end);
-  }
-};
 
 // The lanes' deepest overlaps (a batch maximum) joined to the statistics' maximum, as
 // merge() joins two maxima.
@@ -577,9 +554,7 @@ template <class Arch, bool S, bool Owners>
   alignas(64) bool in[W];
   B deepest(0.0);
   const bool forget = !law.keep_shear_until_rebuild;
-  RowsBehind<Arch, S> behind(a);
   for (std::size_t k0 = a.begin; k0 < a.begin + a.pairs; k0 += W) {
-    if (a.rows_ready && k0 % a.rows_block == 0) behind.retire(k0);
     const std::uint32_t* pi = a.i + k0;
     const std::uint32_t* pj = a.j + k0;
     const auto [bri, brj, d, touching] = lane_test<Arch, S>(a, pi, pj);
@@ -609,7 +584,6 @@ template <class Arch, bool S, bool Owners>
     if constexpr (S) shear_out.y.store_unaligned(a.sy + k0);
     add_lanes<Arch, S, Owners, true>(a, pi, pj, r, bri, brj, touching, in, W, stats, deepest);
   }
-  behind.finish();
   join_deepest(stats, deepest_ratio(a, deepest));
   return stats;
 }
@@ -669,7 +643,6 @@ template <class Arch, bool S, bool Owners>
   };
 
   const std::size_t end = a.begin + a.pairs;
-  RowsBehind<Arch, S> behind(a);
   for (std::size_t c0 = a.begin; c0 < end; c0 += chunk) {
     // The contact test (in_contact(), lane by lane) on a chunk of candidates.
     for (std::size_t k0 = c0; k0 < std::min(end, c0 + chunk); k0 += W) {
@@ -706,15 +679,11 @@ template <class Arch, bool S, bool Owners>
     for (std::size_t h = 0; h < full; h += W) law_batch(h, W);
     for (std::size_t e = full; e < n; ++e) t.copy(e - full, e, S);
     n -= full;
-    // Every pair before the first contact still waiting has been added (those apart add
-    // nothing).
-    if (a.rows_ready) behind.retire(n > 0 ? std::size_t(t.k[0]) : std::min(end, c0 + chunk));
   }
   if (n > 0) { // the last contacts, padded with the last one
     for (std::size_t e = n; e < W; ++e) t.copy(e, n - 1, S);
     law_batch(0, n);
   }
-  behind.finish();
   join_deepest(stats, deepest_ratio(a, deepest));
   return stats;
 }
@@ -1083,10 +1052,15 @@ template <class Arch>
 ContactStats PairKernel::operator()(Arch, const ContactLaw& law, const PairBatchArgs& a) const {
   const bool owners = a.own_begin != 0 || a.own_span != UINT32_MAX;
   const bool spatial = a.y != nullptr;
-  return spatial ? (owners ? pair_batches<Arch, true, true>(law, a)
-                           : pair_batches<Arch, true, false>(law, a))
-                 : (owners ? pair_batches<Arch, false, true>(law, a)
-                           : pair_batches<Arch, false, false>(law, a));
+  const ContactStats stats = spatial ? (owners ? pair_batches<Arch, true, true>(law, a)
+                                               : pair_batches<Arch, true, false>(law, a))
+                                     : (owners ? pair_batches<Arch, false, true>(law, a)
+                                               : pair_batches<Arch, false, false>(law, a));
+#if defined(__AVX512F__)
+  if constexpr (std::is_same_v<Arch, xsimd::avx512f>)
+    if (a.rows) spatial ? rows_to_forces<true>(a) : rows_to_forces<false>(a);
+#endif
+  return stats;
 }
 
 } // namespace silo

@@ -4,15 +4,22 @@
 // project's shared machines, fall on both alike. Reports the time of each and the ratio per
 // pair of blocks, and checks that both worlds end in the same state, bit for bit.
 //
-//   config_ab SCENE.toml --a KEY=VALUE --b KEY=VALUE [--steps N] [--block K]
+//   config_ab SCENE.toml --a KEY=VALUE --b KEY=VALUE [--steps N] [--block K] [--warm W]
+//
+// --warm W: both worlds first step W steps untimed (a bed's loading, say).
 //
 // Keys: pair_order = auto|list|memory, simd = 0|1, common_sizes = 0|1, dense_from = FRACTION,
-// memory_order_lasting = STEPS, force_rows = 0|1, rows_behind = 0|1, threads = N; several
-// settings on a side separated by commas (add a key where a new setting needs a measure).
+// memory_order_lasting = STEPS, force_rows = 0|1, threads = N; several settings on a side
+// separated by commas (add a key where a new setting needs a measure).
 // The threads are OMP_NUM_THREADS, or for a side with threads = N, N (set before each of its
 // blocks): --a threads=1 --b threads=2 times the speed-up from one thread to two in one
 // process, the swings of the machine's speed falling on both alike, and checks that the two
 // end in the same bits. The scene's sort_every is kept (both worlds sort alike).
+//
+// A bias: on a scene larger than the caches (a lattice bed of 10^5 particles, 2026-12-24), a
+// setting against itself read 0.82-0.97 (world b, built second, the faster; the small
+// comparison decks read 0.997-0.999). There, time both orders (--a X --b Y, then --a Y --b X)
+// and take the square root of the first ratio over the second, which cancels it.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -30,13 +37,12 @@ using namespace silo;
 namespace {
 
 [[noreturn]] void usage(const std::string& why) {
-  std::fprintf(
-      stderr,
-      "config_ab: %s\nusage: config_ab SCENE.toml --a KEY=VALUE --b KEY=VALUE "
-      "[--steps N] [--block K]\n  keys: pair_order=auto|list|memory, simd=0|1, common_sizes=0|1, "
-      "dense_from=FRACTION, memory_order_lasting=STEPS, force_rows=0|1, rows_behind=0|1, threads=N "
-      "(KEY=VALUE,KEY=VALUE: several)\n",
-      why.c_str());
+  std::fprintf(stderr,
+               "config_ab: %s\nusage: config_ab SCENE.toml --a KEY=VALUE --b KEY=VALUE "
+               "[--steps N] [--block K] [--warm W]\n  keys: pair_order=auto|list|memory, simd=0|1, "
+               "common_sizes=0|1, dense_from=FRACTION, memory_order_lasting=STEPS, force_rows=0|1, "
+               "threads=N (KEY=VALUE,KEY=VALUE: several)\n",
+               why.c_str());
   std::exit(2);
 }
 
@@ -74,9 +80,6 @@ void apply_one(WorldConfig& c, int& threads, const std::string& setting) {
   } else if (key == "force_rows") {
     if (value != "0" && value != "1") usage("force_rows is 0 or 1, not '" + value + "'");
     c.force_rows = value == "1";
-  } else if (key == "rows_behind") {
-    if (value != "0" && value != "1") usage("rows_behind is 0 or 1, not '" + value + "'");
-    c.rows_behind = value == "1";
   } else if (key == "simd") {
     if (value != "0" && value != "1") usage("simd is 0 or 1, not '" + value + "'");
     c.simd = value == "1";
@@ -111,7 +114,7 @@ bool same_state(const Particles& a, const Particles& b) {
 int main(int argc, char** argv) {
   if (argc < 2) usage("no scene");
   std::string scene_path, sa, sb;
-  std::uint64_t steps = 4000, block = 100;
+  std::uint64_t steps = 4000, block = 100, warm = 0;
   for (int k = 1; k < argc; ++k) {
     const std::string arg = argv[k];
     auto next = [&]() -> std::string {
@@ -126,6 +129,8 @@ int main(int argc, char** argv) {
       steps = std::stoull(next());
     else if (arg == "--block")
       block = std::stoull(next());
+    else if (arg == "--warm")
+      warm = std::stoull(next());
     else if (!arg.empty() && arg[0] != '-' && scene_path.empty())
       scene_path = arg;
     else
@@ -154,9 +159,9 @@ int main(int argc, char** argv) {
   }
 
   std::uint64_t done_a = 0, done_b = 0;
-  auto run = [&](World& w, std::uint64_t& done) {
+  auto run = [&](World& w, std::uint64_t& done, std::uint64_t count) {
     use_threads(&w == &a ? threads_a : threads_b);
-    std::uint64_t left = block;
+    std::uint64_t left = count;
     // Before step k (from 1), as run_scene() sorts: also where k begins a block.
     auto sort_due = [&] {
       if (scene.sort_every && (done + 1) % scene.sort_every == 0) w.sort_by_cells();
@@ -172,22 +177,25 @@ int main(int argc, char** argv) {
     if (f.failed) std::fprintf(stderr, "config_ab: %s\n", f.what.c_str()), std::exit(3);
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   };
+  if (warm > 0) run(a, done_a, warm), run(b, done_b, warm); // untimed
   double ta = 0.0, tb = 0.0;
   std::vector<double> ratios; // b's time over a's, per pair of blocks
   for (std::uint64_t k = 0; k + block <= steps; k += block) {
     double x, y;
     if ((k / block) % 2 == 0)
-      x = run(a, done_a), y = run(b, done_b);
+      x = run(a, done_a, block), y = run(b, done_b, block);
     else
-      y = run(b, done_b), x = run(a, done_a);
+      y = run(b, done_b, block), x = run(a, done_a, block);
     ta += x, tb += y;
     ratios.push_back(y / x);
   }
   std::sort(ratios.begin(), ratios.end());
   auto q = [&](double f) { return ratios[std::size_t(f * double(ratios.size() - 1) + 0.5)]; };
-  const double ps = double(scene.particles.size()) * double(done_a);
-  std::printf("%s: %zu particles, %llu steps each in blocks of %llu\n", scene_path.c_str(),
-              scene.particles.size(), (unsigned long long)done_a, (unsigned long long)block);
+  const std::uint64_t timed = done_a - warm;
+  const double ps = double(scene.particles.size()) * double(timed);
+  std::printf("%s: %zu particles, %llu steps each in blocks of %llu (after %llu untimed)\n",
+              scene_path.c_str(), scene.particles.size(), (unsigned long long)timed,
+              (unsigned long long)block, (unsigned long long)warm);
   std::printf("a (%s): %.3f s, %.3g particle-steps/s\n", sa.c_str(), ta, ps / ta);
   std::printf("b (%s): %.3f s, %.3g particle-steps/s\n", sb.c_str(), tb, ps / tb);
   std::printf(

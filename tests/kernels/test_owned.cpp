@@ -39,9 +39,7 @@ struct Cluster {
 // A jittered triangular lattice pressed 2 % closer than touching, its particles in shuffled
 // memory order; candidates within a skin, sorted by a random "stable id" of each particle.
 // Quasi-2D (spatial): the centres also up to 0.025 d off the plane, and spins about every axis.
-// ordered: memory order and ids both the lattice's, row by row (a fresh bed, or a silo's
-// list in memory order), so that particles' last pairs come ever later along the list.
-Cluster make_cluster(std::uint64_t seed, bool spatial = false, bool ordered = false) {
+Cluster make_cluster(std::uint64_t seed, bool spatial = false) {
   std::mt19937_64 g(seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   Cluster c;
@@ -49,7 +47,7 @@ Cluster make_cluster(std::uint64_t seed, bool spatial = false, bool ordered = fa
   const std::size_t rows = 20, cols = 25, n = rows * cols;
   std::vector<std::uint32_t> slot(n);
   std::iota(slot.begin(), slot.end(), 0u);
-  if (!ordered) std::shuffle(slot.begin(), slot.end(), g); // memory index of lattice site k
+  std::shuffle(slot.begin(), slot.end(), g); // memory index of lattice site k
   c.x.resize(n), c.z.resize(n), c.vx.resize(n), c.vz.resize(n), c.w.resize(n), c.r.resize(n),
       c.m.resize(n);
   for (std::size_t k = 0; k < n; ++k) {
@@ -68,7 +66,7 @@ Cluster make_cluster(std::uint64_t seed, bool spatial = false, bool ordered = fa
   }
   std::vector<std::uint32_t> id(n);
   std::iota(id.begin(), id.end(), 0u);
-  if (!ordered) std::shuffle(id.begin(), id.end(), g);
+  std::shuffle(id.begin(), id.end(), g);
   std::vector<std::uint64_t> keys;
   std::vector<std::uint32_t> of_id(n);
   for (std::uint32_t q = 0; q < n; ++q) of_id[id[q]] = q;
@@ -94,7 +92,7 @@ Cluster make_cluster(std::uint64_t seed, bool spatial = false, bool ordered = fa
 template <class Arch>
 ContactStats by_arch(const ContactLaw& law, Cluster& c, const PairListView& list,
                      const ParticleForces& f, double dt, Owned own, bool dense,
-                     double* rows = nullptr, const RowsReady* ready = nullptr) {
+                     double* rows = nullptr) {
   const std::size_t n = list.i.size(), full = n - n % (Arch::alignment() / sizeof(double));
   PairBatchArgs a{};
   a.x = c.x.data(), a.z = c.z.data(), a.vx = c.vx.data(), a.vz = c.vz.data(), a.w = c.w.data();
@@ -111,7 +109,6 @@ ContactStats by_arch(const ContactLaw& law, Cluster& c, const PairListView& list
     const std::size_t particles = c.x.size();
     a.rows = rows, a.rows_begin = std::min<std::size_t>(own.begin, particles);
     a.rows_end = std::min<std::size_t>(own.end, particles);
-    if (ready) a.rows_ready = ready->ready.data(), a.rows_block = RowsReady::block;
   }
   ContactStats st = PairKernel{}(Arch{}, law, a);
   merge(st, pair_forces(law, c.state(), list.subrange(full, n), f, dt, true, own));
@@ -125,110 +122,94 @@ TEST_CASE("owned ranges: each particle's pair forces bit for bit those of one pa
   const ContactLaw law = mix(Material{}, Material{});
   const double dt = 1e-5;
   const auto avail = xsimd::available_architectures();
-  for (const bool spatial : {false, true})
-    for (const bool ordered : {false, true}) {
-      const Cluster base = make_cluster(11, spatial, ordered);
-      const std::size_t n = base.x.size();
-      // The reference: one pass over the whole list.
-      Cluster ref = base;
-      auto forces = [&](std::vector<double>* v) {
-        ParticleForces f{v[0], v[1], v[2]};
-        if (spatial) f.fy = v[3], f.tx = v[4], f.tz = v[5];
-        return f;
-      };
-      std::vector<double> rf[6]; // fx fz t fy tx tz
-      for (auto& v : rf) v.assign(n, 0.0);
-      const ContactStats rs = pair_forces(law, ref.state(), {ref.i, ref.j, ref.sx, ref.sz, ref.sy},
-                                          forces(rf), dt, true);
-      REQUIRE(rs.contacts > 2 * n); // a pressed cluster: about three contacts per particle
-      ForceRows scratch;
-      for (const std::vector<std::uint32_t>& cuts :
-           {std::vector<std::uint32_t>{0, 250, 500}, std::vector<std::uint32_t>{0, 37, 300, 500},
-            std::vector<std::uint32_t>{0, 1, 499, 500}, std::vector<std::uint32_t>{0, UINT32_MAX}})
-        for (int mode = 0; mode < 17; ++mode) {
-          // 0 scalar; 1, 2 SIMD dispatched, the contacts gathered first or in place; 3-8 the
-          // kernel of each instruction set (sse2, avx2, avx512f), gathered first or in place;
-          // 9, 10 dispatched and 11, 12 avx512f with the force rows (ForceRows), which set the
-          // forces (here from NaN) instead of adding to them; 13, 14 dispatched and 15, 16
-          // avx512f with the rows written behind the sweep (RowsReady). One owner of all
-          // (UINT32_MAX): a single pass's Owned{}.
-          const bool with_rows = mode > 8, behind = mode > 12;
-          const int arch = mode < 3    ? -1
-                           : mode < 9  ? (mode - 3) / 2
-                           : mode < 11 ? -1
-                           : mode < 13 ? 2
-                           : mode < 15 ? -1
-                                       : 2;
-          const bool simd = mode > 0, dense = mode == 2 || (mode > 2 && (mode - 3) % 2 == 1);
-          if ((arch == 1 && !avail.avx2) || (arch == 2 && !avail.avx512f)) {
-            WARN("instruction set " << arch << " not on this machine: its kernel is not tested");
-            continue;
-          }
-          double* const rows = with_rows ? scratch.take(n, ForceRows::width(spatial)) : nullptr;
-          Cluster c = base;
-          std::vector<double> g[6];
-          for (auto& v : g) v.assign(n, with_rows ? std::nan("") : 0.0);
-          ContactStats total;
-          bool shear_same = true;
-          std::size_t copies = 0;
-          for (std::size_t o = 0; o + 1 < cuts.size(); ++o) {
-            const Owned own{cuts[o], cuts[o + 1]};
-            // This owner's pairs, in list order, with their own copy of the shear.
-            std::vector<std::uint32_t> si, sj, at;
-            std::vector<double> ssx, ssz, ssy;
-            for (std::size_t k = 0; k < c.i.size(); ++k)
-              if (own.has(c.i[k]) || own.has(c.j[k])) {
-                si.push_back(c.i[k]), sj.push_back(c.j[k]), at.push_back(std::uint32_t(k)),
-                    ssx.push_back(c.sx[k]), ssz.push_back(c.sz[k]);
-                if (spatial) ssy.push_back(c.sy[k]);
-              }
-            copies += si.size();
-            const PairListView list{si, sj, ssx, ssz, ssy};
-            const ParticleForces f = forces(g);
-            RowsReady ready;
-            if (behind) {
-              ready.build(si, sj, own.begin, std::uint32_t(std::min<std::size_t>(own.end, n)));
-              // Ordered, the rows of the first particles are complete after the first
-              // block of pairs (written behind the sweep; about 87 of them, 2.9 pairs each).
-              if (ordered && ready.ready.size() > 1) CHECK(ready.ready[0] > own.begin + 50);
-            }
-            const RowsReady* const rr = behind ? &ready : nullptr;
-            ContactStats st;
-            if (arch == 0)
-              st = by_arch<xsimd::sse2>(law, c, list, f, dt, own, dense);
-            else if (arch == 1)
-              st = by_arch<xsimd::avx2>(law, c, list, f, dt, own, dense);
-            else if (arch == 2)
-              st = by_arch<xsimd::avx512f>(law, c, list, f, dt, own, dense, rows, rr);
-            else
-              st = simd ? pair_forces_simd(law, c.state(), list, f, 0, si.size(), dt, true, own,
-                                           dense, rows, rr)
-                        : pair_forces(law, c.state(), list, f, dt, true, own);
-            merge(total, st);
-            for (std::size_t k = 0; k < si.size(); ++k)
-              shear_same = shear_same && std::memcmp(&ssx[k], &ref.sx[at[k]], 8) == 0 &&
-                           std::memcmp(&ssz[k], &ref.sz[at[k]], 8) == 0 &&
-                           (!spatial || std::memcmp(&ssy[k], &ref.sy[at[k]], 8) == 0);
-          }
-          INFO((spatial ? "quasi-2D, " : "planar, ")
-               << (simd ? (dense ? "SIMD in place" : "SIMD") : "scalar")
-               << (arch == 0   ? " sse2"
-                   : arch == 1 ? " avx2"
-                   : arch == 2 ? " avx512f"
-                               : "")
-               << (with_rows ? ", force rows" : "") << (behind ? " behind" : "")
-               << (ordered ? ", ordered" : "") << ", " << cuts.size() - 1 << " owners, first cut "
-               << cuts[1]);
-          if (cuts.size() > 2) CHECK(copies > c.i.size()); // pairs across owners ran in both
-          if (with_rows)
-            CHECK(std::all_of(rows, rows + ForceRows::width(spatial) * n, [](double v) {
-              return std::memcmp(&v, &zero_bits, 8) == 0; // left +0 for the next pass
-            }));
-          for (int k = 0; k < (spatial ? 6 : 3); ++k)
-            CHECK(std::memcmp(g[k].data(), rf[k].data(), n * 8) == 0);
-          CHECK(shear_same);
-          CHECK(total.contacts == rs.contacts);
-          CHECK(total.max_overlap_ratio == rs.max_overlap_ratio);
+  for (const bool spatial : {false, true}) {
+    const Cluster base = make_cluster(11, spatial);
+    const std::size_t n = base.x.size();
+    // The reference: one pass over the whole list.
+    Cluster ref = base;
+    auto forces = [&](std::vector<double>* v) {
+      ParticleForces f{v[0], v[1], v[2]};
+      if (spatial) f.fy = v[3], f.tx = v[4], f.tz = v[5];
+      return f;
+    };
+    std::vector<double> rf[6]; // fx fz t fy tx tz
+    for (auto& v : rf) v.assign(n, 0.0);
+    const ContactStats rs =
+        pair_forces(law, ref.state(), {ref.i, ref.j, ref.sx, ref.sz, ref.sy}, forces(rf), dt, true);
+    REQUIRE(rs.contacts > 2 * n); // a pressed cluster: about three contacts per particle
+    ForceRows scratch;
+    for (const std::vector<std::uint32_t>& cuts :
+         {std::vector<std::uint32_t>{0, 250, 500}, std::vector<std::uint32_t>{0, 37, 300, 500},
+          std::vector<std::uint32_t>{0, 1, 499, 500}, std::vector<std::uint32_t>{0, UINT32_MAX}})
+      for (int mode = 0; mode < 13; ++mode) {
+        // 0 scalar; 1, 2 SIMD dispatched, the contacts gathered first or in place; 3-8 the
+        // kernel of each instruction set (sse2, avx2, avx512f), gathered first or in place;
+        // 9, 10 dispatched and 11, 12 avx512f with the force rows (ForceRows), which set the
+        // forces (here from NaN) instead of adding to them. One owner of all (UINT32_MAX):
+        // a single pass's Owned{}.
+        const bool with_rows = mode > 8;
+        const int arch = mode < 3 ? -1 : mode < 9 ? (mode - 3) / 2 : mode < 11 ? -1 : 2;
+        const bool simd = mode > 0, dense = mode == 2 || (mode > 2 && (mode - 3) % 2 == 1);
+        if ((arch == 1 && !avail.avx2) || (arch == 2 && !avail.avx512f)) {
+          WARN("instruction set " << arch << " not on this machine: its kernel is not tested");
+          continue;
         }
-    }
+        double* const rows = with_rows ? scratch.take(n, ForceRows::width(spatial)) : nullptr;
+        Cluster c = base;
+        std::vector<double> g[6];
+        for (auto& v : g) v.assign(n, with_rows ? std::nan("") : 0.0);
+        ContactStats total;
+        bool shear_same = true;
+        std::size_t copies = 0;
+        for (std::size_t o = 0; o + 1 < cuts.size(); ++o) {
+          const Owned own{cuts[o], cuts[o + 1]};
+          // This owner's pairs, in list order, with their own copy of the shear.
+          std::vector<std::uint32_t> si, sj, at;
+          std::vector<double> ssx, ssz, ssy;
+          for (std::size_t k = 0; k < c.i.size(); ++k)
+            if (own.has(c.i[k]) || own.has(c.j[k])) {
+              si.push_back(c.i[k]), sj.push_back(c.j[k]), at.push_back(std::uint32_t(k)),
+                  ssx.push_back(c.sx[k]), ssz.push_back(c.sz[k]);
+              if (spatial) ssy.push_back(c.sy[k]);
+            }
+          copies += si.size();
+          const PairListView list{si, sj, ssx, ssz, ssy};
+          const ParticleForces f = forces(g);
+          ContactStats st;
+          if (arch == 0)
+            st = by_arch<xsimd::sse2>(law, c, list, f, dt, own, dense);
+          else if (arch == 1)
+            st = by_arch<xsimd::avx2>(law, c, list, f, dt, own, dense);
+          else if (arch == 2)
+            st = by_arch<xsimd::avx512f>(law, c, list, f, dt, own, dense, rows);
+          else
+            st = simd ? pair_forces_simd(law, c.state(), list, f, 0, si.size(), dt, true, own,
+                                         dense, rows)
+                      : pair_forces(law, c.state(), list, f, dt, true, own);
+          merge(total, st);
+          for (std::size_t k = 0; k < si.size(); ++k)
+            shear_same = shear_same && std::memcmp(&ssx[k], &ref.sx[at[k]], 8) == 0 &&
+                         std::memcmp(&ssz[k], &ref.sz[at[k]], 8) == 0 &&
+                         (!spatial || std::memcmp(&ssy[k], &ref.sy[at[k]], 8) == 0);
+        }
+        INFO((spatial ? "quasi-2D, " : "planar, ")
+             << (simd ? (dense ? "SIMD in place" : "SIMD") : "scalar")
+             << (arch == 0   ? " sse2"
+                 : arch == 1 ? " avx2"
+                 : arch == 2 ? " avx512f"
+                             : "")
+             << (with_rows ? ", force rows" : "") << ", " << cuts.size() - 1
+             << " owners, first cut " << cuts[1]);
+        if (cuts.size() > 2) CHECK(copies > c.i.size()); // pairs across owners ran in both
+        if (with_rows)
+          CHECK(std::all_of(rows, rows + ForceRows::width(spatial) * n, [](double v) {
+            return std::memcmp(&v, &zero_bits, 8) == 0; // left +0 for the next pass
+          }));
+        for (int k = 0; k < (spatial ? 6 : 3); ++k)
+          CHECK(std::memcmp(g[k].data(), rf[k].data(), n * 8) == 0);
+        CHECK(shear_same);
+        CHECK(total.contacts == rs.contacts);
+        CHECK(total.max_overlap_ratio == rs.max_overlap_ratio);
+      }
+  }
 }
