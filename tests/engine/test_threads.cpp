@@ -278,8 +278,9 @@ TEST_CASE("the SIMD pass without the force rows gives their bits and the scalar 
   // WorldConfig::force_rows = false: the SIMD pass adds to the force arrays, which World
   // zeroes first (the path of AVX2 and SSE2, which have no rows form, and of a user who turns
   // them off); on AVX-512 the default takes the rows. Small beds (3000 particles, past the
-  // size that threads share), in the list's order and in memory order (a sort at step 60 in
-  // both), so that both forms of the SIMD law (in place and on the contacts only) run.
+  // size that threads share), in the list's order and in memory order, with a sort at step 60.
+  // 94-97 % of their candidates touch, so after the first pass (on the contacts only) the law
+  // runs in place; the owners' test (tests/kernels/test_owned.cpp) takes both forms apart.
   for (const bool spatial : {false, true})
     for (const Order order : {Order::list, Order::memory}) {
       INFO((spatial ? "quasi-2D" : "planar") << (order == Order::list ? ", list" : ", memory"));
