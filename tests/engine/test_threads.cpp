@@ -9,6 +9,7 @@
 #include <cstring>
 #include <random>
 #include <stdexcept>
+#include <utility>
 #include <vector>
 #ifdef _OPENMP
 #include <omp.h>
@@ -298,13 +299,14 @@ TEST_CASE("the SIMD pass without the force rows gives their bits and the scalar 
       };
       const auto scalar = after(1, false, false);
       CHECK(scalar.back() > 4000); // contacts: a loaded bed
-      for (const int threads : {1, 2, 3})
-        for (const bool rows : {false, true}) {
-          INFO(threads << " threads, rows " << rows);
-          const auto simd = after(threads, true, rows);
-          REQUIRE(simd.size() == scalar.size());
-          CHECK(std::memcmp(simd.data(), scalar.data(), scalar.size() * sizeof(double)) == 0);
-        }
+      // Without the rows on 1-3 threads; with them (the other tests' path) on two.
+      for (const auto& [threads, rows] :
+           {std::pair{1, false}, std::pair{2, false}, std::pair{3, false}, std::pair{2, true}}) {
+        INFO(threads << " threads, rows " << rows);
+        const auto simd = after(threads, true, rows);
+        REQUIRE(simd.size() == scalar.size());
+        CHECK(std::memcmp(simd.data(), scalar.data(), scalar.size() * sizeof(double)) == 0);
+      }
     }
 #ifdef _OPENMP
   omp_set_num_threads(omp_get_num_procs());
