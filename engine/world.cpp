@@ -663,7 +663,7 @@ StepFailure World::compute_forces(bool update_shear, const Scan* scanned, bool s
     // The list itself, or one share of every pair in memory order.
     const bool by_memory = memory_order();
     if (by_memory && !shares_fit(1)) build_shares(1);
-    if (!by_memory) sync_pairs();
+    if (!by_memory) sync_pairs(), shares_valid_ = false; // the list runs ahead of the shares now
     const PairListView list = by_memory ? shares_[0].view() : pairs_.view();
     if (by_memory) shares_ahead_ = true;
     double* const rows = uses_rows() ? rows_.take(n, ForceRows::width(p_.spatial)) : nullptr;

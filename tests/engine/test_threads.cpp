@@ -637,3 +637,32 @@ TEST_CASE("the particles below a height are the brute-force ones, watched or not
   omp_set_num_threads(omp_get_num_procs());
 #endif
 }
+
+TEST_CASE("a world whose thread count changes between steps keeps the bits of one thread",
+          "[engine][threads]") {
+  // The threads' shares outlive a change of the count: two threads, then one (which runs the
+  // list itself), then two again, in list order and in memory order. The shares taken up
+  // again must hold the shear that the one-thread steps left in the list.
+  for (const bool spatial : {false, true})
+    for (const Order order : {Order::list, Order::memory}) {
+      INFO((spatial ? "quasi-2D" : "planar") << (order == Order::list ? ", list" : ", memory"));
+      auto after = [&](bool switching) {
+        use_threads(switching ? 2 : 1);
+        World w = bed(true, spatial, 3000, order);
+        REQUIRE_FALSE(w.setup_forces().failed);
+        run_steps(
+            w, 150, false,
+            [&](int s) {
+              if (switching && s == 50) use_threads(1);
+              if (switching && s == 100) use_threads(2);
+            },
+            [](int) {});
+        return bits(w, spatial);
+      };
+      const auto one = after(false), switched = after(true);
+      CHECK(std::memcmp(one.data(), switched.data(), one.size() * sizeof(double)) == 0);
+    }
+#ifdef _OPENMP
+  omp_set_num_threads(omp_get_num_procs());
+#endif
+}
