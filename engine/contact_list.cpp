@@ -8,8 +8,15 @@
 namespace silo {
 
 void ContactList::rebuild(std::vector<std::uint64_t>& new_keys,
-                          std::span<const std::uint32_t> index_of_id, bool spatial) {
+                          std::span<const std::uint32_t> index_of_id, bool spatial,
+                          bool keep_shear) {
   const std::size_t n = new_keys.size(), blocks = (n + block - 1) / block;
+  if (!keep_shear) {
+    key_.swap(new_keys);
+    sx_.resize(n), sz_.resize(n), sy_.resize(spatial ? n : 0);
+    remap(index_of_id);
+    return;
+  }
   new_sx_.resize(n), new_sz_.resize(n), new_sy_.resize(spatial ? n : 0);
   // Both key lists are sorted: a merge carries the history over, by blocks of the new list in
   // parallel (each block's merge starts where its first key is, or would be, in the old list).

@@ -16,9 +16,10 @@ public:
   // Replaces the candidates by new_keys (sorted, unique), keeping the shear of every key that
   // is in both lists; index_of_id maps a stable id to its memory index. Takes the keys over
   // (new_keys is left with the old ones: no copy). spatial: the quasi-2D model, whose shear has
-  // a y component too.
+  // a y component too. keep_shear = false: the shear is left to the caller, who writes every
+  // pair's before anything reads it (World's threads carry it over themselves).
   void rebuild(std::vector<std::uint64_t>& new_keys, std::span<const std::uint32_t> index_of_id,
-               bool spatial = false);
+               bool spatial = false, bool keep_shear = true);
 
   // Updates the memory indices after the particles were permuted.
   void remap(std::span<const std::uint32_t> index_of_id);

@@ -310,7 +310,8 @@ void World::sort_keys() {
 }
 
 void World::rebuild_neighbours() {
-  sync_pairs(); // the new list keeps the shear of the pairs in both
+  const bool carry = can_carry_shares();
+  if (!carry) sync_pairs(); // the new list keeps the shear of the pairs in both
   placed_.clear();
   grid_.build(p_.x, p_.z, p_.radius, p_.id, 2.0 * max_radius_ + config_.skin);
   // Candidates by bands of cell rows in parallel, then sorted together (sort_keys(); the
@@ -328,7 +329,7 @@ void World::rebuild_neighbours() {
                  : grid_.candidate_pairs(config_.skin, keys, first, end);
   }
   sort_keys();
-  pairs_.rebuild(keys_, index_of_id_, p_.spatial);
+  pairs_.rebuild(keys_, index_of_id_, p_.spatial, !carry);
   // Separated pairs keep their shear until here only with keep_until_rebuild; otherwise the
   // contact law, which runs next on the same positions, zeroes them itself.
   if (config_.pair_law.keep_shear_until_rebuild) {
@@ -345,6 +346,63 @@ void World::rebuild_neighbours() {
   y_built_ = p_.y;
   rebuild_wall_lists();
   force_rebuild_ = false;
+  if (carry) carry_shares();
+}
+
+bool World::can_carry_shares() const {
+  // (Memory order after the rebuild as before it: only the list's age could change it, and
+  // the shares were built in the list's order.)
+  const std::size_t nt = pass_threads();
+  return config_.carry_shares && nt > 1 && shares_fit(nt) && shares_.back().hi == p_.size() &&
+         !shares_by_memory_ && !memory_order(step_) && !config_.pair_law.keep_shear_until_rebuild;
+}
+
+void World::carry_shares() {
+  // Each share's new pairs (those with a particle of its own, in the list's order, as
+  // build_shares() finds them) take the shear of the same pairs among its old ones, which it
+  // holds in the same order: a merge by key, the old keys from the ids of the old pairs'
+  // particles (which have not moved in memory since). A pair across two owners was in both
+  // with the same values, so each takes what the list would have carried over.
+  const auto pi = pairs_.first(), pj = pairs_.second();
+  const auto keys = pairs_.keys();
+  const std::span<const std::uint32_t> id = p_.id;
+  const bool spatial = p_.spatial;
+  const std::size_t np = pi.size(), nt = shares_.size();
+#pragma omp parallel for schedule(static, 1) num_threads(nt)
+  for (std::size_t t = 0; t < nt; ++t) {
+    Share& s = shares_[t];
+    const Owned own = s.owned();
+    s.old_i.swap(s.i), s.old_j.swap(s.j);
+    s.old_sx.swap(s.sx), s.old_sz.swap(s.sz), s.old_sy.swap(s.sy);
+    s.at.resize(np);
+    std::size_t m = 0;
+    for (std::size_t u = 0; u < np; ++u) { // (without a branch: build_shares())
+      s.at[m] = std::uint32_t(u);
+      m += own.has(pi[u]) || own.has(pj[u]) ? 1 : 0;
+    }
+    s.at.resize(m);
+    for (auto* a : {&s.i, &s.j}) a->resize(m);
+    for (auto* a : {&s.sx, &s.sz}) a->resize(m);
+    s.sy.resize(spatial ? m : 0);
+    const std::size_t old = s.old_i.size();
+    auto old_key = [&](std::size_t a) {
+      return a < old ? pair_key(id[s.old_i[a]], id[s.old_j[a]]) : UINT64_MAX;
+    };
+    std::size_t a = 0;
+    std::uint64_t at_a = old_key(0);
+    for (std::size_t q = 0; q < m; ++q) {
+      const std::uint32_t k = s.at[q];
+      const std::uint64_t key = keys[k];
+      while (at_a < key) at_a = old_key(++a);
+      const bool kept = at_a == key;
+      s.i[q] = pi[k], s.j[q] = pj[k];
+      s.sx[q] = kept ? s.old_sx[a] : 0.0, s.sz[q] = kept ? s.old_sz[a] : 0.0;
+      if (spatial) s.sy[q] = kept ? s.old_sy[a] : 0.0;
+    }
+  }
+  if (uses_rows()) rows_.take(p_.size(), ForceRows::width(p_.spatial));
+  shares_valid_ = true;
+  shares_ahead_ = true; // pairs_' shear is not written
 }
 
 void World::rebuild_wall_lists() {
@@ -372,12 +430,12 @@ void World::rebuild_wall_lists() {
   }
 }
 
-bool World::memory_order() const {
+bool World::memory_order(std::uint64_t built_step) const {
   using O = WorldConfig::PairOrder;
   if (config_.pair_order != O::automatic) return config_.pair_order == O::memory;
   const std::uint64_t lasting = config_.memory_order_lasting;
   return p_.size() >= config_.memory_order_from ||
-         (p_.spatial && lasting > 0 && step_ >= built_step_ + lasting);
+         (p_.spatial && lasting > 0 && step_ >= built_step + lasting);
 }
 
 void World::order_pairs() {
@@ -484,6 +542,7 @@ void World::build_shares(std::size_t nt) {
   if (uses_rows()) rows_.take(n, ForceRows::width(p_.spatial));
   shares_valid_ = true;
   shares_ahead_ = false;
+  shares_by_memory_ = by_memory;
 }
 
 void World::sync_pairs() const {

@@ -55,6 +55,10 @@ struct WorldConfig {
   // its sums with one vector operation instead of one scalar one per component) rather than
   // into the force arrays (the same bits either way).
   bool force_rows = true;
+  // At a rebuild on several threads, each thread carries the shear of its own pairs over to
+  // its share of the new list (World::carry_shares()) rather than through the list (the same
+  // bits either way).
+  bool carry_shares = true;
 };
 
 // The scene's names of the pair orders: "auto", "list", "memory" (false for any other name).
@@ -135,7 +139,8 @@ public:
   std::uint64_t contacts() const { return contacts_; }
   double max_overlap_ratio() const { return max_overlap_; }
   // Whether the pairs run in memory order now (WorldConfig::pair_order; no bit depends on it).
-  bool memory_order() const;
+  bool memory_order() const { return memory_order(built_step_); }
+  bool memory_order(std::uint64_t built_step) const; // with the list built at that step
   const ContactList& pairs() const {
     sync_pairs();
     return pairs_;
@@ -323,6 +328,9 @@ private:
     std::vector<std::uint32_t> i, j, at; // at: the pair's index in pairs_
     std::vector<double> sx, sz, sy;      // sy: quasi-2D only
     bool dense = false;                  // the SIMD law in place (dense_pairs() of the last pass)
+    // The pairs of the list before the last rebuild, while carry_shares() takes their shear.
+    std::vector<std::uint32_t> old_i, old_j;
+    std::vector<double> old_sx, old_sz, old_sy;
     Owned owned() const { return {lo, hi}; }
     PairListView view() { return {i, j, sx, sz, sy}; }
   };
@@ -338,6 +346,13 @@ private:
   mutable bool kick_owed_ = false;    // the last step's final half-kick not yet made (settle())
   std::vector<double> share_pace_;    // seconds per owned particle, by share (averaged)
   void build_shares(std::size_t threads);
+  bool shares_by_memory_ = false; // the shares were built in memory order
+  // At a rebuild, where the shares stand for the list being replaced in the list's order (the
+  // same number of threads, cut and memory indices): the new list's shares, each carrying the
+  // shear of its own old pairs over, so that the list takes no shear from the shares first,
+  // nor the shares from the list after (pairs_' shear is written by sync_pairs() when read).
+  bool can_carry_shares() const;
+  void carry_shares();
   // The memory order (memory_order() says whether the pairs run in it): every index of pairs_
   // once, each particle's pairs in the list's order (ascending partner id).
   // order_: indices into pairs_; order_i_, order_j_: their particles (first(), second()).

@@ -9,8 +9,8 @@
 // --warm W: both worlds first step W steps untimed (a bed's loading, say).
 //
 // Keys: pair_order = auto|list|memory, simd = 0|1, common_sizes = 0|1, dense_from = FRACTION,
-// memory_order_lasting = STEPS, force_rows = 0|1, threads = N; several settings on a side
-// separated by commas (add a key where a new setting needs a measure).
+// memory_order_lasting = STEPS, force_rows = 0|1, carry_shares = 0|1, threads = N; several
+// settings on a side separated by commas (add a key where a new setting needs a measure).
 // The threads are OMP_NUM_THREADS, or for a side with threads = N, N (set before each of its
 // blocks): --a threads=1 --b threads=2 times the speed-up from one thread to two in one
 // process, the swings of the machine's speed falling on both alike, and checks that the two
@@ -41,7 +41,7 @@ namespace {
                "config_ab: %s\nusage: config_ab SCENE.toml --a KEY=VALUE --b KEY=VALUE "
                "[--steps N] [--block K] [--warm W]\n  keys: pair_order=auto|list|memory, simd=0|1, "
                "common_sizes=0|1, dense_from=FRACTION, memory_order_lasting=STEPS, force_rows=0|1, "
-               "threads=N (KEY=VALUE,KEY=VALUE: several)\n",
+               "carry_shares=0|1, threads=N (KEY=VALUE,KEY=VALUE: several)\n",
                why.c_str());
   std::exit(2);
 }
@@ -80,6 +80,9 @@ void apply_one(WorldConfig& c, int& threads, const std::string& setting) {
   } else if (key == "force_rows") {
     if (value != "0" && value != "1") usage("force_rows is 0 or 1, not '" + value + "'");
     c.force_rows = value == "1";
+  } else if (key == "carry_shares") {
+    if (value != "0" && value != "1") usage("carry_shares is 0 or 1, not '" + value + "'");
+    c.carry_shares = value == "1";
   } else if (key == "simd") {
     if (value != "0" && value != "1") usage("simd is 0 or 1, not '" + value + "'");
     c.simd = value == "1";

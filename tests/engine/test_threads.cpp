@@ -231,8 +231,8 @@ std::vector<double> placed_after(int threads, bool rebuild, bool spatial,
 // being common. The state after 300 steps on two threads; touched: whether each added particle
 // was slowed by a contact.
 std::vector<double> added_after(bool simd, bool spatial, bool other_size,
-                                std::vector<bool>* touched = nullptr) {
-  use_threads(2);
+                                std::vector<bool>* touched = nullptr, int threads = 2) {
+  use_threads(threads);
   const double d = 1e-3;
   World w = bed(simd, spatial, 3000, Order::automatic, true);
   REQUIRE_FALSE(w.setup_forces().failed);
@@ -353,8 +353,8 @@ TEST_CASE("one size for all: the kernels' common radius and mass give the scalar
 #endif
 }
 
-TEST_CASE("particles added to a one-size world keep the scalar kernel's bits, of one size or "
-          "another",
+TEST_CASE("particles added to a one-size world keep the scalar kernel's and one thread's bits, of one "
+          "size or another",
           "[engine][threads]") {
   for (const bool spatial : {false, true})
     for (const bool other_size : {false, true}) {
@@ -363,6 +363,9 @@ TEST_CASE("particles added to a one-size world keep the scalar kernel's bits, of
       const auto simd = added_after(true, spatial, other_size, &touched);
       const auto scalar = added_after(false, spatial, other_size);
       CHECK(std::memcmp(scalar.data(), simd.data(), scalar.size() * sizeof(double)) == 0);
+      // (On two threads the added particles join the threads' shares.)
+      const auto one = added_after(true, spatial, other_size, nullptr, 1);
+      CHECK(std::memcmp(one.data(), simd.data(), one.size() * sizeof(double)) == 0);
       for (const bool t : touched) CHECK(t);
     }
 #ifdef _OPENMP
