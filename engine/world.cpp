@@ -309,11 +309,48 @@ void World::sort_keys() {
   }
 }
 
+void World::build_grid() {
+  // CellGrid's build in parts, a part of the particles per thread (the grid of one part).
+  const std::size_t n = p_.size();
+  const double cell = 2.0 * max_radius_ + config_.skin;
+  const std::size_t threads = n > chunk ? range_count() : 1;
+  if (threads == 1) {
+    grid_.build(p_.x, p_.z, p_.radius, p_.id, cell);
+    return;
+  }
+  grid_bounds_.resize(threads);
+  grid_firsts_.resize(threads);
+#pragma omp parallel num_threads(threads)
+  {
+    const std::size_t t = std::size_t(omp_get_thread_num()),
+                      nt = std::size_t(omp_get_num_threads());
+    const std::size_t b = n * t / nt, e = n * (t + 1) / nt;
+    grid_bounds_[t] = CellGrid::bounds(p_.x, p_.z, b, e);
+#pragma omp barrier
+#pragma omp single
+    {
+      CellGrid::Bounds all;
+      for (std::size_t u = 0; u < nt; ++u) all.merge(grid_bounds_[u]);
+      grid_.frame(all, n, cell, nt);
+    } // (single's barrier)
+    grid_.count(t, p_.x, p_.z, b, e);
+#pragma omp barrier
+    const std::size_t cells = grid_.cells(), c0 = cells * t / nt, c1 = cells * (t + 1) / nt;
+    grid_firsts_[t] = grid_.count_cells(c0, c1);
+#pragma omp barrier
+    std::uint32_t first = 0;
+    for (std::size_t u = 0; u < t; ++u) first += grid_firsts_[u];
+    grid_.offsets(c0, c1, first);
+#pragma omp barrier
+    grid_.place(t, p_.x, p_.z, p_.radius, p_.id, b, e);
+  }
+}
+
 void World::rebuild_neighbours() {
   const bool carry = can_carry_shares();
   if (!carry) sync_pairs(); // the new list keeps the shear of the pairs in both
   placed_.clear();
-  grid_.build(p_.x, p_.z, p_.radius, p_.id, 2.0 * max_radius_ + config_.skin);
+  build_grid();
   // Candidates by bands of cell rows in parallel, then sorted together (sort_keys(); the
   // sorted list does not depend on how the rows were split).
   const std::int64_t rows = grid_.rows(), band = 16;
@@ -1083,7 +1120,7 @@ void World::clear_shear_history() {
 }
 
 void World::sort_by_cells() {
-  grid_.build(p_.x, p_.z, p_.radius, p_.id, 2.0 * max_radius_ + config_.skin);
+  build_grid();
   std::vector<std::uint32_t> order(grid_.cell_order().begin(), grid_.cell_order().end());
   permute(order);
 }

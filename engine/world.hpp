@@ -311,6 +311,9 @@ private:
   WorldConfig config_;
   ContactList pairs_;
   CellGrid grid_;
+  void build_grid();                          // grid_ from the positions, on the threads
+  std::vector<CellGrid::Bounds> grid_bounds_; // build_grid()'s, by thread
+  std::vector<std::uint32_t> grid_firsts_;
   std::vector<std::vector<double>> wsx_, wsz_, wsy_; // wall shear (wsy_: quasi-2D only)
   ShearView wall_shear(std::size_t w) {
     return {wsx_[w], wsz_[w], p_.spatial ? std::span<double>(wsy_[w]) : std::span<double>()};

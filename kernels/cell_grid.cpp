@@ -11,41 +11,102 @@ void CellGrid::build(std::span<const double> x, std::span<const double> z,
                      std::span<const double> radius, std::span<const std::uint32_t> id,
                      double cell_size, std::size_t max_cells) {
   const std::size_t n = x.size();
-  double xmin = 0.0, xmax = 0.0, zmin = 0.0, zmax = 0.0;
-  if (n > 0) {
-    auto [a, b] = std::minmax_element(x.begin(), x.end());
-    auto [c, d] = std::minmax_element(z.begin(), z.end());
-    xmin = *a, xmax = *b, zmin = *c, zmax = *d;
+  frame(bounds(x, z, 0, n), n, cell_size, 1, max_cells);
+  count(0, x, z, 0, n);
+  offsets(0, cells(), 0);
+  place(0, x, z, radius, id, 0, n);
+}
+
+void CellGrid::Bounds::merge(const Bounds& o) {
+  if (o.empty) return;
+  if (empty) {
+    *this = o;
+    return;
   }
+  xmin = std::min(xmin, o.xmin), xmax = std::max(xmax, o.xmax);
+  zmin = std::min(zmin, o.zmin), zmax = std::max(zmax, o.zmax);
+}
+
+CellGrid::Bounds CellGrid::bounds(std::span<const double> x, std::span<const double> z,
+                                  std::size_t b, std::size_t e) {
+  if (b >= e) return {};
+  const auto [xa, xb] =
+      std::minmax_element(x.begin() + std::ptrdiff_t(b), x.begin() + std::ptrdiff_t(e));
+  const auto [za, zb] =
+      std::minmax_element(z.begin() + std::ptrdiff_t(b), z.begin() + std::ptrdiff_t(e));
+  return {*xa, *xb, *za, *zb, false};
+}
+
+void CellGrid::frame(const Bounds& all, std::size_t n, double cell_size, std::size_t parts,
+                     std::size_t max_cells) {
+  // (No particles: one cell at the origin.)
   double cell = cell_size;
   auto count = [&](double extent) { return std::int64_t(std::floor(extent / cell)) + 1; };
-  while (double(count(xmax - xmin)) * double(count(zmax - zmin)) > double(max_cells)) cell *= 2.0;
-  x0_ = xmin;
-  z0_ = zmin;
+  while (double(count(all.xmax - all.xmin)) * double(count(all.zmax - all.zmin)) >
+         double(max_cells))
+    cell *= 2.0;
+  x0_ = all.xmin;
+  z0_ = all.zmin;
   inv_cell_ = 1.0 / cell;
-  nx_ = count(xmax - xmin);
-  nz_ = count(zmax - zmin);
+  nx_ = count(all.xmax - all.xmin);
+  nz_ = count(all.zmax - all.zmin);
   const std::size_t ncells = std::size_t(nx_ * nz_);
-  start_.assign(ncells + 1, 0);
+  parts_ = parts;
+  counts_.assign(parts * ncells, 0);
+  start_.resize(ncells + 1);
+  start_[ncells] = std::uint32_t(n);
   cell_of_.resize(n);
   order_.resize(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    auto cx = std::min<std::int64_t>(std::int64_t((x[i] - x0_) * inv_cell_), nx_ - 1);
-    auto cz = std::min<std::int64_t>(std::int64_t((z[i] - z0_) * inv_cell_), nz_ - 1);
-    cell_of_[i] = std::uint32_t(cz * nx_ + cx);
-    ++start_[cell_of_[i] + 1];
-  }
-  for (std::size_t c = 0; c < ncells; ++c) start_[c + 1] += start_[c];
-  std::vector<std::uint32_t> fill(start_.begin(), start_.end() - 1);
-  for (std::size_t i = 0; i < n; ++i) order_[fill[cell_of_[i]]++] = std::uint32_t(i);
   // (A batch of padding for the SIMD search, which reads whole batches and masks the lanes
   // past a run's end.)
   xs_.resize(n + pad), zs_.resize(n + pad), rs_.resize(n + pad), ids_.resize(n + pad);
-  for (std::size_t a = 0; a < n; ++a) {
-    const std::uint32_t i = order_[a];
+  for (std::size_t a = n; a < n + pad; ++a) xs_[a] = zs_[a] = rs_[a] = 0.0, ids_[a] = 0;
+}
+
+void CellGrid::count(std::size_t part, std::span<const double> x, std::span<const double> z,
+                     std::size_t b, std::size_t e) {
+  std::uint32_t* const c = counts_.data() + part * cells();
+  for (std::size_t i = b; i < e; ++i) {
+    auto cx = std::min<std::int64_t>(std::int64_t((x[i] - x0_) * inv_cell_), nx_ - 1);
+    auto cz = std::min<std::int64_t>(std::int64_t((z[i] - z0_) * inv_cell_), nz_ - 1);
+    cell_of_[i] = std::uint32_t(cz * nx_ + cx);
+    ++c[cell_of_[i]];
+  }
+}
+
+std::uint32_t CellGrid::count_cells(std::size_t c0, std::size_t c1) const {
+  std::uint32_t total = 0;
+  for (std::size_t u = 0; u < parts_; ++u) {
+    const std::uint32_t* const c = counts_.data() + u * cells();
+    for (std::size_t k = c0; k < c1; ++k) total += c[k];
+  }
+  return total;
+}
+
+void CellGrid::offsets(std::size_t c0, std::size_t c1, std::uint32_t first) {
+  // Cell by cell, and within a cell part by part: the order of one pass over the particles.
+  const std::size_t ncells = cells();
+  std::uint32_t at = first;
+  for (std::size_t k = c0; k < c1; ++k) {
+    start_[k] = at;
+    for (std::size_t u = 0; u < parts_; ++u) {
+      std::uint32_t& c = counts_[u * ncells + k];
+      const std::uint32_t here = c;
+      c = at;
+      at += here;
+    }
+  }
+}
+
+void CellGrid::place(std::size_t part, std::span<const double> x, std::span<const double> z,
+                     std::span<const double> radius, std::span<const std::uint32_t> id,
+                     std::size_t b, std::size_t e) {
+  std::uint32_t* const next = counts_.data() + part * cells();
+  for (std::size_t i = b; i < e; ++i) {
+    const std::uint32_t a = next[cell_of_[i]]++;
+    order_[a] = std::uint32_t(i);
     xs_[a] = x[i], zs_[a] = z[i], rs_[a] = radius[i], ids_[a] = id[i];
   }
-  for (std::size_t a = n; a < n + pad; ++a) xs_[a] = zs_[a] = rs_[a] = 0.0, ids_[a] = 0;
 }
 
 // A cell's runs of the half shell (candidate_pairs()): the rest of its own cell with the next

@@ -30,6 +30,30 @@ public:
              std::span<const std::uint32_t> id, double cell_size,
              std::size_t max_cells = std::size_t(1) << 22);
 
+  // The same grid built in parts (threads each take some; build() is the one-part form): the
+  // particles split into parts, ranges [b, e) in ascending order; frame() from the bounds of
+  // them all (bounds() of each range, merged), then count() of every part, then offsets() of
+  // every range of cells (the first slot of each range: the particles in the cells before,
+  // count_cells()), then place() of every part. Each step's calls may run at once (on other
+  // threads), each step after the one before has ended.
+  struct Bounds {
+    double xmin = 0.0, xmax = 0.0, zmin = 0.0, zmax = 0.0;
+    bool empty = true;
+    void merge(const Bounds& o);
+  };
+  static Bounds bounds(std::span<const double> x, std::span<const double> z, std::size_t b,
+                       std::size_t e);
+  void frame(const Bounds& all, std::size_t n, double cell_size, std::size_t parts,
+             std::size_t max_cells = std::size_t(1) << 22);
+  void count(std::size_t part, std::span<const double> x, std::span<const double> z, std::size_t b,
+             std::size_t e);
+  std::size_t cells() const { return start_.size() - 1; }
+  std::uint32_t count_cells(std::size_t c0, std::size_t c1) const;
+  void offsets(std::size_t c0, std::size_t c1, std::uint32_t first);
+  void place(std::size_t part, std::span<const double> x, std::span<const double> z,
+             std::span<const double> radius, std::span<const std::uint32_t> id, std::size_t b,
+             std::size_t e);
+
   // Appends the pairs of the particles binned by build() whose centre distance is below
   // R_i + R_j + skin, each as the key (lo << 32) | hi of their stable ids lo < hi. The keys
   // come unsorted.
@@ -60,7 +84,9 @@ private:
   std::vector<std::uint32_t> start_; // nx*nz + 1 offsets into order_
   std::vector<std::uint32_t> order_;
   std::vector<std::uint32_t> cell_of_;
-  std::vector<double> xs_, zs_, rs_; // in cell order (order_), and pad zeros
+  std::size_t parts_ = 1;
+  std::vector<std::uint32_t> counts_; // by part and cell (part-major); offsets(): first slots
+  std::vector<double> xs_, zs_, rs_;  // in cell order (order_), and pad zeros
   std::vector<std::uint32_t> ids_;
 };
 

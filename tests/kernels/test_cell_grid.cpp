@@ -145,3 +145,53 @@ TEST_CASE("the SIMD candidate search gives the scalar search's keys in its order
       }
   CHECK(checked >= 2 * 2 * 3 * 2 * 2);
 }
+
+TEST_CASE("a grid built in parts is the grid that build() makes", "[kernels][neighbour]") {
+  // The parts' calls made in reverse order (threads run them in any order), in uneven ranges,
+  // some empty (more parts than particles); the cell order and the keys, in their order.
+  int checked = 0;
+  for (const std::size_t n : {std::size_t(5), std::size_t(600)})
+    for (const std::size_t max_cells : {std::size_t(1) << 22, std::size_t(16)})
+      for (const std::size_t parts : {2, 3, 7}) {
+        const Cloud c = make_cloud(n, 30.0, 20.0, 0.2, 70 + checked);
+        const double skin = 0.1, cell = 2.0 * 0.6 + skin;
+        CellGrid whole, in_parts;
+        whole.build(c.x, c.z, c.r, c.id, cell, max_cells);
+        auto split = [&](std::size_t total, std::size_t u) { // uneven: the first part the largest
+          return u == 0 ? std::size_t(0) : std::min(total, total / 2 + (total / 2) * u / parts);
+        };
+        std::vector<std::size_t> at(parts + 1);
+        for (std::size_t u = 0; u <= parts; ++u) at[u] = u == parts ? n : split(n, u);
+        CellGrid::Bounds all;
+        for (std::size_t u = parts; u-- > 0;)
+          all.merge(CellGrid::bounds(c.x, c.z, at[u], at[u + 1]));
+        in_parts.frame(all, n, cell, parts, max_cells);
+        for (std::size_t u = parts; u-- > 0;) in_parts.count(u, c.x, c.z, at[u], at[u + 1]);
+        const std::size_t cells = in_parts.cells();
+        std::vector<std::uint32_t> first(parts + 1, 0);
+        for (std::size_t u = 0; u < parts; ++u)
+          first[u + 1] =
+              first[u] +
+              in_parts.count_cells(split(cells, u), u + 1 == parts ? cells : split(cells, u + 1));
+        for (std::size_t u = parts; u-- > 0;)
+          in_parts.offsets(split(cells, u), u + 1 == parts ? cells : split(cells, u + 1), first[u]);
+        for (std::size_t u = parts; u-- > 0;)
+          in_parts.place(u, c.x, c.z, c.r, c.id, at[u], at[u + 1]);
+        INFO(n << " particles, " << parts << " parts, max_cells " << max_cells);
+        REQUIRE(in_parts.rows() == whole.rows());
+        CHECK(std::vector<std::uint32_t>(in_parts.cell_order().begin(),
+                                         in_parts.cell_order().end()) ==
+              std::vector<std::uint32_t>(whole.cell_order().begin(), whole.cell_order().end()));
+        std::vector<std::uint64_t> want, got;
+        whole.candidate_pairs(skin, want);
+        in_parts.candidate_pairs(skin, got);
+        CHECK(got == want);
+        std::vector<std::uint64_t> simd;
+        in_parts.candidate_pairs_simd(skin, simd, 0, in_parts.rows());
+        CHECK(simd == want);
+        CHECK(got.size() == brute_force(c, skin).size());
+        if (n > 100) CHECK(want.size() > 100);
+        ++checked;
+      }
+  CHECK(checked == 12);
+}
