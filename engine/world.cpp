@@ -271,25 +271,33 @@ void World::sort_keys() {
   sort_tmp_.resize(total);
   const std::size_t threads = total > chunk ? range_count() : 1;
   sort_count_.resize(threads * (ids + 1));
+  sort_before_.resize(threads);
 #pragma omp parallel num_threads(threads) if (threads > 1)
   {
     const std::size_t t = std::size_t(omp_get_thread_num()),
                       nt = std::size_t(omp_get_num_threads());
     std::uint32_t* count = sort_count_.data() + t * (ids + 1);
-    // The offsets from the counts: thread u's first slot in each bucket.
+    // The offsets from the counts: thread u's first slot in each bucket, bucket by bucket and
+    // thread by thread; each thread takes a range of buckets, from the number of keys in the
+    // ranges before its own.
+    const std::size_t id0 = ids * t / nt, id1 = ids * (t + 1) / nt;
     auto offsets = [&] {
 #pragma omp barrier
-#pragma omp single
-      {
-        std::uint32_t at = 0;
-        for (std::size_t id = 0; id < ids; ++id)
-          for (std::size_t u = 0; u < nt; ++u) {
-            std::uint32_t& c = sort_count_[u * (ids + 1) + id];
-            const std::uint32_t n = c;
-            c = at;
-            at += n;
-          }
-      } // (single's barrier)
+      std::uint32_t in_range = 0;
+      for (std::size_t u = 0; u < nt; ++u)
+        for (std::size_t id = id0; id < id1; ++id) in_range += sort_count_[u * (ids + 1) + id];
+      sort_before_[t] = in_range;
+#pragma omp barrier
+      std::uint32_t at = 0;
+      for (std::size_t u = 0; u < t; ++u) at += sort_before_[u];
+      for (std::size_t id = id0; id < id1; ++id)
+        for (std::size_t u = 0; u < nt; ++u) {
+          std::uint32_t& c = sort_count_[u * (ids + 1) + id];
+          const std::uint32_t n = c;
+          c = at;
+          at += n;
+        }
+#pragma omp barrier
     };
     // 1. By the higher id, from this thread's run of bands into sort_tmp_.
     const std::size_t b0 = nb * t / nt, b1 = nb * (t + 1) / nt;

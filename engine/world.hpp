@@ -394,9 +394,9 @@ private:
   std::uint64_t version_ = 0, watched_version_ = ~std::uint64_t(0);
   double watch_z_ = std::numeric_limits<double>::quiet_NaN();
   std::vector<std::uint32_t> watched_;
-  std::vector<std::vector<std::uint64_t>> band_keys_; // candidate keys per band of cell rows
-  std::vector<std::uint32_t> sort_count_;             // sort_keys()
-  std::vector<std::uint64_t> sort_tmp_;               // sort_keys()' first pass
+  std::vector<std::vector<std::uint64_t>> band_keys_;   // candidate keys per band of cell rows
+  std::vector<std::uint32_t> sort_count_, sort_before_; // sort_keys()
+  std::vector<std::uint64_t> sort_tmp_;                 // sort_keys()' first pass
   std::vector<std::size_t> tracked_;
   std::vector<std::vector<double>> wfx_;
   bool force_rebuild_ = false;
