@@ -412,20 +412,14 @@ void World::carry_shares() {
   const auto keys = pairs_.keys();
   const std::span<const std::uint32_t> id = p_.id;
   const bool spatial = p_.spatial;
-  const std::size_t np = pi.size(), nt = shares_.size();
+  const std::size_t nt = shares_.size();
 #pragma omp parallel for schedule(static, 1) num_threads(nt)
   for (std::size_t t = 0; t < nt; ++t) {
     Share& s = shares_[t];
     const Owned own = s.owned();
     s.old_i.swap(s.i), s.old_j.swap(s.j);
     s.old_sx.swap(s.sx), s.old_sz.swap(s.sz), s.old_sy.swap(s.sy);
-    s.at.resize(np);
-    std::size_t m = 0;
-    for (std::size_t u = 0; u < np; ++u) { // (without a branch: build_shares())
-      s.at[m] = std::uint32_t(u);
-      m += own.has(pi[u]) || own.has(pj[u]) ? 1 : 0;
-    }
-    s.at.resize(m);
+    const std::size_t m = owned_positions(pi, pj, own, s.at);
     for (auto* a : {&s.i, &s.j}) a->resize(m);
     for (auto* a : {&s.sx, &s.sz}) a->resize(m);
     s.sy.resize(spatial ? m : 0);
@@ -531,6 +525,26 @@ void World::order_pairs() {
   if (order_.size() != np) throw std::logic_error("order_pairs(): a pair was left out");
 }
 
+std::size_t World::owned_positions(std::span<const std::uint32_t> pi,
+                                   std::span<const std::uint32_t> pj, Owned own,
+                                   std::vector<std::uint32_t>& at) const {
+  // Without a branch (whether a pair has a particle of the range follows no pattern in the
+  // list's order: a test per pair was mostly mispredicted), on SIMD lanes where they run.
+  const std::size_t np = pi.size();
+  at.resize(np + 16);
+  std::size_t m = 0;
+  if (config_.simd) {
+    m = owned_pairs_simd({pi.data(), pj.data(), np, own.begin, own.end - own.begin, at.data()});
+  } else {
+    for (std::size_t u = 0; u < np; ++u) {
+      at[m] = std::uint32_t(u);
+      m += own.has(pi[u]) || own.has(pj[u]) ? 1 : 0;
+    }
+  }
+  at.resize(m);
+  return m;
+}
+
 void World::build_shares(std::size_t nt) {
   sync_pairs(); // shares for another number of threads may be ahead of the list
   // Each share's range of particles: even while the threads' paces are unknown, then inverse
@@ -556,23 +570,14 @@ void World::build_shares(std::size_t nt) {
   const auto pi = pairs_.first(), pj = pairs_.second();
   const auto v = pairs_.view();
   const bool spatial = p_.spatial;
-  const std::size_t np = pi.size();
 #pragma omp parallel for schedule(static, 1) num_threads(nt) if (nt > 1)
   for (std::size_t t = 0; t < nt; ++t) {
     Share& s = shares_[t];
     const Owned own{s.lo, s.hi};
     const auto oi = by_memory ? std::span<const std::uint32_t>(order_i_) : pi;
     const auto oj = by_memory ? std::span<const std::uint32_t>(order_j_) : pj;
-    // The positions of its pairs first, without a branch (whether a pair has a particle of
-    // this share follows no pattern in the list's order: a test per pair was mostly
-    // mispredicted), then their fields.
-    s.at.resize(np);
-    std::size_t m = 0;
-    for (std::size_t u = 0; u < np; ++u) {
-      s.at[m] = std::uint32_t(u);
-      m += own.has(oi[u]) || own.has(oj[u]) ? 1 : 0;
-    }
-    s.at.resize(m);
+    // The positions of its pairs first, then their fields.
+    const std::size_t m = owned_positions(oi, oj, own, s.at);
     for (auto* a : {&s.i, &s.j}) a->resize(m);
     for (auto* a : {&s.sx, &s.sz}) a->resize(m);
     s.sy.resize(spatial ? m : 0);

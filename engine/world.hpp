@@ -349,6 +349,10 @@ private:
   mutable bool kick_owed_ = false;    // the last step's final half-kick not yet made (settle())
   std::vector<double> share_pace_;    // seconds per owned particle, by share (averaged)
   void build_shares(std::size_t threads);
+  // The positions u of the pairs (pi[u], pj[u]) with a particle in own, ascending, into at;
+  // their number.
+  std::size_t owned_positions(std::span<const std::uint32_t> pi, std::span<const std::uint32_t> pj,
+                              Owned own, std::vector<std::uint32_t>& at) const;
   bool shares_by_memory_ = false; // the shares were built in memory order
   // At a rebuild, where the shares stand for the list being replaced in the list's order (the
   // same number of threads, cut and memory indices): the new list's shares, each carrying the

@@ -83,6 +83,11 @@ std::size_t candidates_simd(const CandidateArgs& a) {
   return kernel(a);
 }
 
+std::size_t owned_pairs_simd(const OwnedArgs& a) {
+  static auto kernel = xsimd::dispatch<Archs>(OwnedKernel{});
+  return kernel(a);
+}
+
 WallBatchArgs wall_args(const Wall& wall, const ParticleState& p,
                         std::span<const std::uint32_t> near, const ShearView& s,
                         const ParticleForces& f, double dt, bool update_shear,

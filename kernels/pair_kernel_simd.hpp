@@ -184,6 +184,19 @@ struct CandidateKernel {
   template <class Arch> std::size_t operator()(Arch, const CandidateArgs& a) const;
 };
 
+// The pairs of a list with a particle of a range (a thread's share of them): the positions u
+// below count where pi[u] or pj[u] lies in [own_begin, own_begin + own_span), in ascending
+// order, written at out (room for count and 16 more); their number.
+struct OwnedArgs {
+  const std::uint32_t *pi, *pj;
+  std::size_t count;
+  std::uint32_t own_begin, own_span;
+  std::uint32_t* out;
+};
+struct OwnedKernel {
+  template <class Arch> std::size_t operator()(Arch, const OwnedArgs& a) const;
+};
+
 struct PairKernel {
   template <class Arch>
   ContactStats operator()(Arch, const ContactLaw& law, const PairBatchArgs& a) const;
@@ -233,6 +246,16 @@ extern template std::size_t CandidateKernel::operator()<xsimd::avx2>(xsimd::avx2
                                                                      const CandidateArgs&) const;
 extern template std::size_t CandidateKernel::operator()<xsimd::sse2>(xsimd::sse2,
                                                                      const CandidateArgs&) const;
+
+extern template std::size_t OwnedKernel::operator()<xsimd::avx512f>(xsimd::avx512f,
+                                                                    const OwnedArgs&) const;
+extern template std::size_t OwnedKernel::operator()<xsimd::avx2>(xsimd::avx2,
+                                                                 const OwnedArgs&) const;
+extern template std::size_t OwnedKernel::operator()<xsimd::sse2>(xsimd::sse2,
+                                                                 const OwnedArgs&) const;
+
+// OwnedKernel on the best instruction set.
+std::size_t owned_pairs_simd(const OwnedArgs& a);
 
 // CellGrid::candidate_pairs()' search on the best instruction set: the keys written at a.out in
 // the scalar search's order; their number.

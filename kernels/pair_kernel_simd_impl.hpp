@@ -1015,6 +1015,55 @@ ContactStats FacesKernel::operator()(Arch, const ContactLaw& law, const FacesBat
   return stats;
 }
 
+template <class Arch> std::size_t OwnedKernel::operator()(Arch, const OwnedArgs& a) const {
+  // Sixteen pairs at a time on AVX-512 (a compress of their positions), eight on AVX2 (two
+  // permutations from the table), one at a time without a branch otherwise; the rest one at a
+  // time.
+  std::size_t u = 0, m = 0;
+  const std::uint32_t b = a.own_begin, span = a.own_span;
+#if defined(__AVX512F__)
+  if constexpr (std::is_same_v<Arch, xsimd::avx512f>) {
+    const __m512i vb = _mm512_set1_epi32(int(b)), vs = _mm512_set1_epi32(int(span));
+    const __m512i lanes = _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
+    for (; u + 16 <= a.count; u += 16) {
+      const __m512i i = _mm512_loadu_si512(a.pi + u), j = _mm512_loadu_si512(a.pj + u);
+      const __mmask16 in = _mm512_cmplt_epu32_mask(_mm512_sub_epi32(i, vb), vs) |
+                           _mm512_cmplt_epu32_mask(_mm512_sub_epi32(j, vb), vs);
+      _mm512_storeu_si512(a.out + m, _mm512_maskz_compress_epi32(
+                                         in, _mm512_add_epi32(_mm512_set1_epi32(int(u)), lanes)));
+      m += unsigned(__builtin_popcount(unsigned(in)));
+    }
+  }
+#endif
+#if defined(__AVX2__)
+  if constexpr (std::is_same_v<Arch, xsimd::avx2>) {
+    // (Unsigned x < span as signed after flipping the top bits of both.)
+    const __m256i flip = _mm256_set1_epi32(int(0x80000000u)), vb = _mm256_set1_epi32(int(b));
+    const __m256i vs = _mm256_xor_si256(_mm256_set1_epi32(int(span)), flip);
+    for (; u + 8 <= a.count; u += 8) {
+      const __m256i i = _mm256_loadu_si256((const __m256i*)(a.pi + u));
+      const __m256i j = _mm256_loadu_si256((const __m256i*)(a.pj + u));
+      auto below = [&](__m256i v) {
+        return _mm256_cmpgt_epi32(vs, _mm256_xor_si256(_mm256_sub_epi32(v, vb), flip));
+      };
+      const unsigned in =
+          unsigned(_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_or_si256(below(i), below(j)))));
+      const __m256i first =
+          _mm256_add_epi32(_mm256_set1_epi32(int(u)), _mm256_set_epi32(0, 0, 0, 0, 3, 2, 1, 0));
+      store_selected(a.out + m, first, in & 15u);
+      m += unsigned(__builtin_popcount(in & 15u));
+      store_selected(a.out + m, _mm256_add_epi32(first, _mm256_set1_epi32(4)), in >> 4);
+      m += unsigned(__builtin_popcount(in >> 4));
+    }
+  }
+#endif
+  for (; u < a.count; ++u) {
+    a.out[m] = std::uint32_t(u);
+    m += a.pi[u] - b < span || a.pj[u] - b < span ? 1 : 0;
+  }
+  return m;
+}
+
 template <class Arch> std::size_t CandidateKernel::operator()(Arch, const CandidateArgs& a) const {
   using B = Batch<Arch>;
   constexpr std::size_t W = B::size;

@@ -1,8 +1,9 @@
-// The SIMD candidate search (CellGrid's) for avx2, compiled with its flags (in a file of its
-// own, as the wall kernels: kernels/simd_walls_avx2.cpp).
+// The SIMD candidate search (CellGrid's) and the owned pairs' positions (OwnedKernel) for avx2,
+// compiled with its flags (in a file of its own, as the wall kernels: kernels/simd_walls_avx2.cpp).
 #include "pair_kernel_simd_impl.hpp"
 
 namespace silo {
 template std::size_t CandidateKernel::operator()<xsimd::avx2>(xsimd::avx2,
                                                               const CandidateArgs&) const;
+template std::size_t OwnedKernel::operator()<xsimd::avx2>(xsimd::avx2, const OwnedArgs&) const;
 } // namespace silo

@@ -213,3 +213,42 @@ TEST_CASE("owned ranges: each particle's pair forces bit for bit those of one pa
       }
   }
 }
+
+TEST_CASE("the owned pairs' positions on every instruction set are those the pairs test finds",
+          "[kernels][simd]") {
+  // Random pairs of indices below 1000 (and a few at the top of the range), counts that do
+  // and do not fill a batch, ranges at the start, in the middle, empty and everything.
+  std::mt19937_64 g(17);
+  std::uniform_int_distribution<std::uint32_t> index(0, 999);
+  const auto avail = xsimd::available_architectures();
+  int checked = 0;
+  for (const std::size_t count : {0, 1, 7, 15, 16, 17, 33, 1000, 1003}) {
+    std::vector<std::uint32_t> pi(count), pj(count);
+    for (std::size_t u = 0; u < count; ++u) {
+      pi[u] = index(g), pj[u] = index(g);
+      if (u % 97 == 5) pj[u] = UINT32_MAX - std::uint32_t(u % 3);
+    }
+    const Owned ranges[] = {{0, 300}, {400, 650}, {500, 500}, {999, 1000}, {0, UINT32_MAX}};
+    for (const Owned own : ranges) {
+      std::vector<std::uint32_t> want;
+      for (std::size_t u = 0; u < count; ++u)
+        if (own.has(pi[u]) || own.has(pj[u])) want.push_back(std::uint32_t(u));
+      auto check = [&](const char* name, auto run) {
+        std::vector<std::uint32_t> out(count + 16, 12345);
+        const OwnedArgs args{pi.data(), pj.data(), count, own.begin, own.end - own.begin,
+                             out.data()};
+        out.resize(run(args));
+        INFO(name << ", " << count << " pairs, owned [" << own.begin << ", " << own.end << ")");
+        CHECK(out == want);
+        ++checked;
+      };
+      check("sse2", [](const OwnedArgs& a) { return OwnedKernel{}(xsimd::sse2{}, a); });
+      if (avail.avx2)
+        check("avx2", [](const OwnedArgs& a) { return OwnedKernel{}(xsimd::avx2{}, a); });
+      if (avail.avx512f)
+        check("avx512f", [](const OwnedArgs& a) { return OwnedKernel{}(xsimd::avx512f{}, a); });
+      check("dispatched", [](const OwnedArgs& a) { return owned_pairs_simd(a); });
+    }
+  }
+  CHECK(checked >= 9 * 5 * 2);
+}
