@@ -397,9 +397,16 @@ void World::rebuild_neighbours() {
 bool World::can_carry_shares() const {
   // (Memory order after the rebuild as before it: only the list's age could change it, and
   // the shares were built in the list's order.)
+  // (And while the paces call for no other cut: a new one takes the path through the list.)
   const std::size_t nt = pass_threads();
-  return config_.carry_shares && nt > 1 && shares_fit(nt) && shares_.back().hi == p_.size() &&
-         !shares_by_memory_ && !memory_order(step_) && !config_.pair_law.keep_shear_until_rebuild;
+  if (!(config_.carry_shares && nt > 1 && shares_fit(nt) && shares_.back().hi == p_.size() &&
+        !shares_by_memory_ && !memory_order(step_) && !config_.pair_law.keep_shear_until_rebuild))
+    return false;
+  paced_ends(nt, share_ends_);
+  const double off = recut_from * double(p_.size());
+  for (std::size_t t = 0; t + 1 < nt; ++t)
+    if (std::abs(double(share_ends_[t]) - double(shares_[t].hi)) > off) return false;
+  return true;
 }
 
 void World::carry_shares() {
@@ -545,26 +552,33 @@ std::size_t World::owned_positions(std::span<const std::uint32_t> pi,
   return m;
 }
 
-void World::build_shares(std::size_t nt) {
-  sync_pairs(); // shares for another number of threads may be ahead of the list
+void World::paced_ends(std::size_t nt, std::vector<std::uint32_t>& ends) const {
   // Each share's range of particles: even while the threads' paces are unknown, then inverse
   // to them (the cut changes no bit, only who adds what).
   const std::size_t n = p_.size();
-  if (share_pace_.size() != nt) share_pace_.assign(nt, 0.0);
-  bool known = true;
+  bool known = share_pace_.size() == nt;
   for (double p : share_pace_) known = known && p > 0.0;
   double total = 0.0;
-  for (double p : share_pace_) total += known ? 1.0 / p : 1.0;
-  shares_.resize(nt);
+  for (std::size_t t = 0; t < nt; ++t) total += known ? 1.0 / share_pace_[t] : 1.0;
+  ends.resize(nt);
   double before = 0.0;
   for (std::size_t t = 0; t < nt; ++t) {
-    shares_[t].lo = t == 0 ? 0 : shares_[t - 1].hi;
     before += known ? 1.0 / share_pace_[t] : 1.0;
-    shares_[t].hi =
+    ends[t] =
         t + 1 == nt
             ? std::uint32_t(n)
             : std::uint32_t(std::min<double>(double(n), std::round(double(n) * before / total)));
   }
+}
+
+void World::build_shares(std::size_t nt) {
+  sync_pairs(); // shares for another number of threads may be ahead of the list
+  const std::size_t n = p_.size();
+  if (share_pace_.size() != nt) share_pace_.assign(nt, 0.0);
+  paced_ends(nt, share_ends_);
+  shares_.resize(nt);
+  for (std::size_t t = 0; t < nt; ++t)
+    shares_[t].lo = t == 0 ? 0 : shares_[t - 1].hi, shares_[t].hi = share_ends_[t];
   const bool by_memory = memory_order();
   if (by_memory) order_pairs();
   const auto pi = pairs_.first(), pj = pairs_.second();

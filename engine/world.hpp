@@ -359,6 +359,11 @@ private:
   // shear of its own old pairs over, so that the list takes no shear from the shares first,
   // nor the shares from the list after (pairs_' shear is written by sync_pairs() when read).
   bool can_carry_shares() const;
+  // The shares' ends for nt threads from their paces (build_shares()); a rebuild re-cuts the
+  // shares where an end is off by more than recut_from of the particles.
+  void paced_ends(std::size_t nt, std::vector<std::uint32_t>& ends) const;
+  mutable std::vector<std::uint32_t> share_ends_;
+  static constexpr double recut_from = 0.01;
   void carry_shares();
   // The memory order (memory_order() says whether the pairs run in it): every index of pairs_
   // once, each particle's pairs in the list's order (ascending partner id).
