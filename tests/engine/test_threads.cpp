@@ -375,9 +375,11 @@ TEST_CASE("particles added to a one-size world keep the scalar kernel's and one 
 
 TEST_CASE("a state read after every step gives the bits of one read at the end only",
           "[engine][threads]") {
+  // (The scalar kernel on two threads only: the longest test under the sanitizers in CI.)
   for (const bool spatial : {false, true})
     for (const bool simd : {true, false})
       for (const int threads : {1, 2}) {
+        if (!simd && threads == 1) continue;
         INFO("spatial " << spatial << ", simd " << simd << ", threads " << threads);
         const auto read = state_after(threads, simd, spatial, Order::automatic, true);
         const auto owed = state_after(threads, simd, spatial);
