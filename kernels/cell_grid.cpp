@@ -41,15 +41,15 @@ void CellGrid::frame(const Bounds& all, std::size_t n, double cell_size, std::si
                      std::size_t max_cells) {
   // (No particles: one cell at the origin.)
   double cell = cell_size;
-  auto count = [&](double extent) { return std::int64_t(std::floor(extent / cell)) + 1; };
-  while (double(count(all.xmax - all.xmin)) * double(count(all.zmax - all.zmin)) >
+  auto along = [&](double extent) { return std::int64_t(std::floor(extent / cell)) + 1; };
+  while (double(along(all.xmax - all.xmin)) * double(along(all.zmax - all.zmin)) >
          double(max_cells))
     cell *= 2.0;
   x0_ = all.xmin;
   z0_ = all.zmin;
   inv_cell_ = 1.0 / cell;
-  nx_ = count(all.xmax - all.xmin);
-  nz_ = count(all.zmax - all.zmin);
+  nx_ = along(all.xmax - all.xmin);
+  nz_ = along(all.zmax - all.zmin);
   const std::size_t ncells = std::size_t(nx_ * nz_);
   parts_ = parts;
   counts_.assign(parts * ncells, 0);
