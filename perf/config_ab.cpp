@@ -16,12 +16,18 @@
 // process, the swings of the machine's speed falling on both alike, and checks that the two
 // end in the same bits. The scene's sort_every is kept (both worlds sort alike).
 //
+// Also printed: each side's fastest block and their ratio (the least disturbed blocks: another
+// tenant's load slows a side with more threads the more, so a contended spell lowers the
+// median's speed-up; the fastest blocks may hold different steps of the run, so they are a
+// second reading beside the median, not a replacement for it).
+//
 // A bias: on a scene larger than the caches (a lattice bed of 10^5 particles, 2026-12-24), a
 // setting against itself read 0.82-0.97 (world b, built second, the faster; the small
 // comparison decks read 0.997-0.999). There, time both orders (--a X --b Y, then --a Y --b X)
 // and take the square root of the first ratio over the second, which cancels it.
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -183,6 +189,7 @@ int main(int argc, char** argv) {
   if (warm > 0) run(a, done_a, warm), run(b, done_b, warm); // untimed
   double ta = 0.0, tb = 0.0;
   std::vector<double> ratios; // b's time over a's, per pair of blocks
+  double fastest_a = INFINITY, fastest_b = INFINITY;
   for (std::uint64_t k = 0; k + block <= steps; k += block) {
     double x, y;
     if ((k / block) % 2 == 0)
@@ -190,6 +197,7 @@ int main(int argc, char** argv) {
     else
       y = run(b, done_b, block), x = run(a, done_a, block);
     ta += x, tb += y;
+    fastest_a = std::min(fastest_a, x), fastest_b = std::min(fastest_b, y);
     ratios.push_back(y / x);
   }
   std::sort(ratios.begin(), ratios.end());
@@ -204,6 +212,10 @@ int main(int argc, char** argv) {
   std::printf(
       "b/a time: total %.4f, per pair of blocks median %.4f (quartiles %.4f, %.4f; %zu pairs)\n",
       tb / ta, q(0.5), q(0.25), q(0.75), ratios.size());
+  // Each side's fastest block (the least disturbed: on a shared machine another tenant's load
+  // slows a side with more threads the more, as its threads wait for each other).
+  std::printf("fastest blocks: a %.4f s, b %.4f s, b/a %.4f\n", fastest_a, fastest_b,
+              fastest_b / fastest_a);
   const bool same = same_state(a.particles(), b.particles());
   std::printf("end states: %s\n", same ? "the same bits" : "DIFFERENT");
   return same ? 0 : 1;

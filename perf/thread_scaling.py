@@ -19,8 +19,9 @@ times the counts against the first in one process instead (perf/config_ab with t
 each side, blocks of 100 steps in turn, so that the machine's swings, which last seconds and
 fall unevenly on whole runs, fall on both counts alike; the two must end in the same bits), on
 the explicit scenes of perf/liggghts_compare.py made from the same packing (a bed, and a
-discharge without re-insertion, 4000 steps each, skin 0.1 d): the speed-up per run as the
-median over its pairs of blocks.
+discharge without re-insertion, 4000 steps each, skin 0.1 d, or --skin S in d: the reference
+silo's own is 0.4 d): the speed-up per run as the median over its pairs of blocks, and as
+the ratio of each count's fastest block (config_ab's second reading, the least disturbed).
 """
 import argparse, json, os, re, statistics, subprocess, sys
 
@@ -42,6 +43,9 @@ def main():
     ap.add_argument("--threads", default="1,2")
     ap.add_argument("--out", default="runs/threads")
     ap.add_argument("--in-process", action="store_true")
+    ap.add_argument("--skin", type=float, default=0.1,
+                    help="with --in-process: the decks' neighbour skin in d (the LIGGGHTS "
+                         "comparison's 0.1 d by default; the reference silo's own is 0.4 d)")
     a = ap.parse_args()
     threads = [int(t) for t in a.threads.split(",")]
     os.makedirs(a.out, exist_ok=True)
@@ -85,19 +89,21 @@ def in_process(a, threads, tag, packing):
     sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
     import liggghts_compare as lc
     lc.W_D, lc.N = 50.0 * a.particles / 5000, a.particles  # the silo of scene() above
-    out = os.path.join(a.out, f"decks_{tag}")
+    out = os.path.join(a.out, f"decks_{tag}")  # (the packing's rows; the decks, per skin)
     rows = lc.settled_packing(a.build, out, a.model, packing)
     ab = os.path.join(a.build, "perf", "config_ab")
     base = threads[0]
-    print(f"{a.model}, {a.particles} particles, in one process (config_ab), {a.rounds} runs each")
+    print(f"{a.model}, {a.particles} particles, skin {a.skin:g} d, in one process (config_ab), "
+          f"{a.rounds} runs each")
     print()
-    print("| scene | threads | speed-up per run (median of its pairs of blocks) | median |")
-    print("|---|---|---|---|")
+    print("| scene | threads | speed-up per run (median of its pairs of blocks) | median | "
+          "each count at its fastest block, per run | median |")
+    print("|---|---|---|---|---|---|")
     for kind in ("bed", "discharge"):
-        deck = os.path.join(out, f"{kind}.toml")
-        lc.silo_scene(rows, kind, 4000, deck, a.model)
+        deck = os.path.join(out, f"{kind}.toml" if a.skin == 0.1 else f"{kind}_skin{a.skin:g}.toml")
+        lc.silo_scene(rows, kind, 4000, deck, a.model, a.skin)
         for t in threads[1:]:
-            ups = []
+            ups, fast = [], []
             for _ in range(a.rounds):
                 r = subprocess.run([ab, deck, "--a", f"threads={base}", "--b", f"threads={t}",
                                     "--steps", "4000"], capture_output=True, text=True)
@@ -105,8 +111,11 @@ def in_process(a, threads, tag, packing):
                     sys.exit(f"thread_scaling.py: config_ab failed on {deck}:\n{r.stdout}{r.stderr}")
                 ups.append(1.0 / float(re.search(r"per pair of blocks median ([0-9.]+)",
                                                  r.stdout).group(1)))
+                fast.append(1.0 / float(re.search(r"fastest blocks: .* b/a ([0-9.]+)",
+                                                  r.stdout).group(1)))
             print(f"| {kind} | {base} to {t} | {', '.join(f'{u:.2f}' for u in ups)} | "
-                  f"{statistics.median(ups):.2f} |")
+                  f"{statistics.median(ups):.2f} | {', '.join(f'{u:.2f}' for u in fast)} | "
+                  f"{statistics.median(fast):.2f} |")
 
 
 if __name__ == "__main__":
