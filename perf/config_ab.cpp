@@ -212,8 +212,7 @@ int main(int argc, char** argv) {
   std::printf(
       "b/a time: total %.4f, per pair of blocks median %.4f (quartiles %.4f, %.4f; %zu pairs)\n",
       tb / ta, q(0.5), q(0.25), q(0.75), ratios.size());
-  // Each side's fastest block (the least disturbed: on a shared machine another tenant's load
-  // slows a side with more threads the more, as its threads wait for each other).
+  // Each side's fastest block: a second reading (the file's head).
   std::printf("fastest blocks: a %.4f s, b %.4f s, b/a %.4f\n", fastest_a, fastest_b,
               fastest_b / fastest_a);
   const bool same = same_state(a.particles(), b.particles());

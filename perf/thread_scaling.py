@@ -89,7 +89,7 @@ def in_process(a, threads, tag, packing):
     sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
     import liggghts_compare as lc
     lc.W_D, lc.N = 50.0 * a.particles / 5000, a.particles  # the silo of scene() above
-    out = os.path.join(a.out, f"decks_{tag}")  # (the packing's rows; the decks, per skin)
+    out = os.path.join(a.out, f"decks_{tag}")
     rows = lc.settled_packing(a.build, out, a.model, packing)
     ab = os.path.join(a.build, "perf", "config_ab")
     base = threads[0]
