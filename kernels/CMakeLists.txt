@@ -15,3 +15,14 @@ set_source_files_properties(simd_avx512f.cpp simd_walls_avx512f.cpp simd_cells_a
                             PROPERTIES COMPILE_OPTIONS "-mavx512f;-Wno-maybe-uninitialized")
 set_source_files_properties(simd_avx2.cpp simd_walls_avx2.cpp simd_cells_avx2.cpp
                             PROPERTIES COMPILE_OPTIONS "-mavx2")
+# Under the sanitizers (SILO_SANITIZE) the kernels keep AddressSanitizer's bounds checks but not
+# its use-after-scope poisoning, which marks each of the law's batch temporaries live and dead
+# as it goes: with it, "World::steps() gives the bits of a loop of step()s" took 121 s instead
+# of 16 s, and each instruction set's pair kernel compiled for 200 s. No pointer into a kernel's
+# locals outlives the call.
+if(SILO_SANITIZE)
+  set_property(SOURCE simd_avx512f.cpp simd_walls_avx512f.cpp simd_cells_avx512f.cpp simd_avx2.cpp
+               simd_walls_avx2.cpp simd_cells_avx2.cpp simd_sse2.cpp simd_walls_sse2.cpp
+               simd_cells_sse2.cpp APPEND PROPERTY COMPILE_OPTIONS
+               -fno-sanitize-address-use-after-scope)
+endif()
