@@ -21,7 +21,11 @@ if(SILO_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 if(SILO_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  # -g1: the line tables that the sanitizers' stack traces need, not the variables' debug
+  # information, which took a third of the sanitized build's compile time (1112 against 732
+  # CPU-seconds; a debugger wants a Debug build anyway).
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all
+                      -g1)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
