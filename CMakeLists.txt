@@ -13,7 +13,7 @@ option(SILO_TESTS "Build the tests" ON)
 option(SILO_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 
 # Determinism: no fused multiply-add contraction anywhere (scalar and SIMD code must give the
-# same bits), no fast-math. See docs/architecture.md.
+# same bits), no fast-math. See the README's Determinism paragraph.
 add_compile_options(-ffp-contract=off -fno-fast-math -Wall -Wextra)
 if(SILO_FUZZ)
   # The libraries the fuzz targets link get the coverage instrumentation too.

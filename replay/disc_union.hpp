@@ -5,7 +5,7 @@
 // rectangle, each integrated in closed form, and of the rectangle's vertical edges where they
 // run inside the union (the horizontal edges have dz = 0), whose covered lengths are 1-D
 // interval unions of the discs' chords. No sampling: the result is exact up to floating-point
-// rounding (the quasi-2D packing fraction, docs/replay.md; tests/replay/test_disc_union.cpp
+// rounding (the quasi-2D packing fraction, docs/replay.md; tests/replay/test_quasi2d.cpp
 // checks it against closed forms and an independent scanline integration).
 #include <cmath>
 #include <cstddef>
