@@ -23,9 +23,11 @@ endif()
 if(SILO_SANITIZE)
   # -g1: the line tables that the sanitizers' stack traces need, not the variables' debug
   # information, which took a third of the sanitized build's compile time (1112 against 732
-  # CPU-seconds; a debugger wants a Debug build anyway).
+  # CPU-seconds; a debugger wants a Debug build anyway). No uninitialised-value warnings: under
+  # the sanitizers GCC 12 gave 46 false ones, all in system headers (std::function, from
+  # <regex>; _mm512_sqrt_pd's deliberately undefined source); the Release build keeps them.
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all
-                      -g1)
+                      -g1 -Wno-maybe-uninitialized -Wno-uninitialized)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
