@@ -869,22 +869,38 @@ RunResult SiloRun::run() {
   phase_t0_ = last_progress_ = t0;
   RunResult res;
   check_time_step(s_, checks_.stability()); // throws when refused (silo_run warns before)
-  fs::create_directories(s_.out_dir);
   const std::string traj_path = (fs::path(s_.out_dir) / "traj.bin").string();
   const std::string log_path = (fs::path(s_.out_dir) / "log.csv").string();
   const bool resume = !opt_.resume_dir.empty();
+  // Where the settled packing goes: its folder must be there (or be the output folder) and
+  // take files, checked before the run rather than after its fill and settling.
+  auto check_packing_path = [&] {
+    if (opt_.save_packing.empty()) return;
+    const fs::path dir = fs::path(opt_.save_packing).parent_path();
+    const fs::path where = dir.empty() ? fs::path(".") : dir;
+    std::error_code ec;
+    if (!fs::is_directory(where, ec) || access(where.c_str(), W_OK) != 0 ||
+        fs::is_directory(opt_.save_packing, ec))
+      throw SceneError("--save-packing = " + opt_.save_packing +
+                       ": cannot be written (its folder " + where.string() +
+                       " is not there or takes no files)");
+  };
   if (resume) {
     load_state((fs::path(opt_.resume_dir) / "checkpoint.bin").string(), false);
+    fs::create_directories(s_.out_dir);
+    check_packing_path();
     log_ = std::fopen(log_path.c_str(), "a");
   } else {
     if (!opt_.from_packing.empty()) {
-      load_state(opt_.from_packing, true);
+      load_state(opt_.from_packing, true); // before the output folder is made
       const auto& p = world_.particles();
       radii_.assign(q_.particles, 0.0);
       for (std::size_t k = 0; k < p.size(); ++k) radii_[p.id[k]] = p.radius[k];
     } else {
       draw_radii();
     }
+    fs::create_directories(s_.out_dir);
+    check_packing_path();
     TrajectoryHeader h;
     h.model = s_.model;
     h.particles = q_.particles;

@@ -40,6 +40,7 @@ struct Range {
     return (lo_closed ? v >= lo : v > lo) && (hi_closed ? v <= hi : v < hi);
   }
   std::string text() const {
+    if (lo == -INFINITY && hi == INFINITY) return "finite";
     if (hi == INFINITY) return (lo_closed ? ">= " : "> ") + shortest(lo);
     if (lo == -INFINITY) return (hi_closed ? "<= " : "< ") + shortest(hi);
     return std::string(lo_closed ? "[" : "(") + shortest(lo) + ", " + shortest(hi) +
@@ -66,7 +67,7 @@ public:
   }
 
   static std::string text(const toml::node& node) {
-    if (node.is_floating_point()) return shortest(node.value<double>().value());
+    if (node.is_floating_point()) return fmt(node.value<double>().value());
     std::ostringstream os;
     node.visit([&](auto&& v) { os << v; });
     return os.str();
@@ -100,20 +101,31 @@ public:
                 const Range& range) {
     const toml::node* n = t.get(key);
     if (!n) return def;
-    if (!n->is_number()) fail(n, join(path, key), text(*n), "must be a number " + range.text());
+    const std::string finite = range.lo == -INFINITY && range.hi == INFINITY
+                                   ? "a finite number"
+                                   : "a finite number " + range.text();
+    if (!n->is_number()) fail(n, join(path, key), text(*n), "must be " + finite);
     const double v = n->value<double>().value();
-    if (!std::isfinite(v) || !range.contains(v))
-      fail(n, join(path, key), text(*n), "must be " + range.text());
+    if (!std::isfinite(v)) fail(n, join(path, key), text(*n), "must be " + finite);
+    if (!range.contains(v)) fail(n, join(path, key), text(*n), "must be " + range.text());
     return v;
   }
 
+  // An integer in [min, max] (max: the field's own limit, where it is narrower than TOML's).
   std::uint64_t count(const toml::table& t, const std::string& path, const char* key,
-                      std::uint64_t def, std::uint64_t min) {
+                      std::uint64_t def, std::uint64_t min,
+                      std::uint64_t max = std::uint64_t(INT64_MAX)) {
     const toml::node* n = t.get(key);
     if (!n) return def;
-    if (!n->is_integer() || n->value<std::int64_t>().value() < std::int64_t(min))
-      fail(n, join(path, key), text(*n), "must be an integer >= " + std::to_string(min));
-    return std::uint64_t(n->value<std::int64_t>().value());
+    const std::string allowed =
+        max == std::uint64_t(INT64_MAX)
+            ? "must be an integer >= " + std::to_string(min)
+            : "must be an integer in [" + std::to_string(min) + ", " + std::to_string(max) + "]";
+    if (!n->is_integer()) fail(n, join(path, key), text(*n), allowed);
+    const std::int64_t v = n->value<std::int64_t>().value();
+    if (v < std::int64_t(min) || std::uint64_t(v) > max)
+      fail(n, join(path, key), text(*n), allowed);
+    return std::uint64_t(v);
   }
 
   bool boolean(const toml::table& t, const std::string& path, const char* key, bool def) {
@@ -194,14 +206,15 @@ void parse_silo(Parser& p, const toml::table& root, Scene& s) {
   o.width_d = p.number(*t, "silo", "width_d", o.width_d, Range{2.0, 1e6, true, true});
   o.height_d = p.number(*t, "silo", "height_d", o.height_d, Range{2.0, 1e6, true, true});
   o.outlet_d = p.number(*t, "silo", "outlet_d", o.outlet_d, positive);
-  o.particles = std::uint32_t(p.count(*t, "silo", "particles", o.particles, 1));
+  o.particles = std::uint32_t(p.count(*t, "silo", "particles", o.particles, 1, max_particles));
   if (const toml::table* q = p.table(root, "", "protocol")) {
     const std::string P = "protocol";
     p.keys(*q, P,
            {"fill_batches", "settle_energy", "max_settle_steps", "reinsert_drop_d",
             "insert_velocity", "insert_noise", "warmup_steps", "clog_energy", "arch_wait",
             "arch_max_layers", "seed", "log_every_steps"});
-    o.fill_batches = std::uint32_t(p.count(*q, P, "fill_batches", o.fill_batches, 1));
+    o.fill_batches =
+        std::uint32_t(p.count(*q, P, "fill_batches", o.fill_batches, 1, max_particles));
     o.settle_energy = p.number(*q, P, "settle_energy", o.settle_energy, positive);
     o.max_settle_steps = p.count(*q, P, "max_settle_steps", o.max_settle_steps, 1);
     o.reinsert_drop_d =
@@ -211,7 +224,8 @@ void parse_silo(Parser& p, const toml::table& root, Scene& s) {
     o.warmup_steps = p.count(*q, P, "warmup_steps", o.warmup_steps, 0);
     o.clog_energy = p.number(*q, P, "clog_energy", o.clog_energy, positive);
     o.arch_wait = p.number(*q, P, "arch_wait", o.arch_wait, positive);
-    o.arch_max_layers = std::uint32_t(p.count(*q, P, "arch_max_layers", o.arch_max_layers, 1));
+    o.arch_max_layers =
+        std::uint32_t(p.count(*q, P, "arch_max_layers", o.arch_max_layers, 1, UINT32_MAX));
     o.seed = p.count(*q, P, "seed", o.seed, 0);
     o.log_every_steps = p.count(*q, P, "log_every_steps", o.log_every_steps, 1);
   }
@@ -413,6 +427,21 @@ Scene parse_scene(const std::string& text, const std::string& name) {
     }
   }
   parse_silo(p, root, s);
+  // The output keys that the scene's kind does not use (the resolved scene writes the silo's
+  // defaults for the first two).
+  if (const toml::table* o = root.get_as<toml::table>("output")) {
+    if (s.is_silo && s.trajectory != "traj.bin")
+      p.fail(o->get("trajectory"), "output.trajectory", Parser::text(*o->get("trajectory")),
+             "not for a silo scene, which writes traj.bin, log.csv and summary.json in "
+             "output.dir (or --out)");
+    if (s.is_silo && s.every_steps != 1)
+      p.fail(o->get("every_steps"), "output.every_steps", Parser::text(*o->get("every_steps")),
+             "not for a silo scene, which records as [record] says");
+    if (!s.is_silo && o->get("dir"))
+      p.fail(o->get("dir"), "output.dir", Parser::text(*o->get("dir")),
+             "only for a silo scene; an explicit scene writes one file, output.trajectory (or "
+             "--out)");
+  }
   validate(s);
   return s;
 }
@@ -449,13 +478,15 @@ void validate_silo(const Scene& s) {
     fail("protocol.fill_batches = " + std::to_string(o.fill_batches) +
          ": must be at most silo.particles = " + std::to_string(o.particles));
   const double half = 0.5 * o.window() + o.roi_margin_d;
+  const std::string window = "record.window_d = " + shortest(o.window()) +
+                             (o.window_d > 0.0 ? "" : " (its default: the outlet width)") +
+                             " with record.roi_margin_d = " + shortest(o.roi_margin_d);
   if (half > 0.5 * o.width_d)
-    fail("record.window_d = " + shortest(o.window()) + " with record.roi_margin_d = " +
-         shortest(o.roi_margin_d) + ": the region of interest (" + shortest(2 * half) +
-         " d wide) must fit in the silo width (" + shortest(o.width_d) + " d)");
+    fail(window + ": the region of interest (" + shortest(2 * half) +
+         " d wide) must fit in the silo width (" + shortest(o.width_d) +
+         " d); narrow the window or the margin");
   if (o.window() + o.roi_margin_d > o.height_d)
-    fail("record.window_d = " + shortest(o.window()) + " with record.roi_margin_d = " +
-         shortest(o.roi_margin_d) + ": the region of interest must fit below the silo height (" +
+    fail(window + ": the region of interest must fit below the silo height (" +
          shortest(o.height_d) + " d)");
 }
 
@@ -466,6 +497,9 @@ void validate(const Scene& s) {
   if (s.quasi2d() && !(s.depth_d >= 1.0 && s.depth_d <= 1e6))
     fail("depth_d = " + shortest(s.depth_d) + ": must be in [1, 1e6] (diameters)");
   if (s.is_silo) validate_silo(s);
+  if (!s.is_silo && s.particles.empty())
+    fail("no particles: an explicit scene lists them as [[particles]] tables, a silo scene has "
+         "a [silo] table (docs/scene-format.md)");
   if (s.particles.empty()) return;
   // Initial overlaps: pairs (through the cell grid, in x-z: candidates for the 3-D distance)
   // and walls (quasi2d: the front and back walls too).

@@ -17,6 +17,10 @@ struct SceneError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// The most particles a silo scene takes (the pairs' memory order marks a pair's second
+// particle in an index's top bit: World::order_pairs()).
+inline constexpr std::uint32_t max_particles = (1u << 31) - 1;
+
 struct ParticleSpec {
   double diameter = 0.0; // m
   Vec2 position;         // m

@@ -1,8 +1,11 @@
 // silo_run: runs a scene (see docs/scene-format.md) and writes its trajectory.
+#include <charconv>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <exception>
 #include <iostream>
+#include <iterator>
 #include <optional>
 #include <unistd.h>
 
@@ -42,7 +45,8 @@ int main(int argc, char** argv) {
       "Without a scene it runs the quick reference silo (D = 6 d, mu = 0.5) into "
       "runs/quick. See README.md and docs/scene-format.md."};
   std::string scene_file;
-  std::optional<std::uint64_t> steps, every, particles, seed, checkpoint_every, interrupt_at;
+  // Signed, so that a negative count is refused rather than wrapped.
+  std::optional<std::int64_t> steps, every, particles, seed, checkpoint_every, interrupt_at;
   std::optional<double> dt, outlet, friction;
   std::optional<std::string> out, resume, save_packing, from_packing, model;
   std::optional<double> depth;
@@ -61,7 +65,8 @@ int main(int argc, char** argv) {
   app.add_option("--friction", friction, "friction coefficient mu (material.friction)");
   app.add_option("--particles", particles, "silo: number of particles N (silo.particles)");
   app.add_option("--seed", seed, "silo: random seed (protocol.seed)");
-  app.add_option("--checkpoint-every", checkpoint_every, "silo: write a checkpoint every N steps");
+  app.add_option("--checkpoint-every", checkpoint_every,
+                 "silo: write a checkpoint every N steps (0: none)");
   app.add_option("--resume", resume, "silo: continue the run whose checkpoint is in this folder");
   app.add_option("--save-packing", save_packing, "silo: save the settled packing to this file");
   app.add_option("--from-packing", from_packing,
@@ -97,7 +102,52 @@ int main(int argc, char** argv) {
     auto check = [](bool ok, const std::string& what) {
       if (!ok) throw silo::SceneError(what);
     };
-    if (steps) scene.steps = *steps;
+    // A number as the messages write it (the shortest form that reads back).
+    auto num = [](double v) {
+      char buf[32];
+      const auto r = std::to_chars(buf, buf + sizeof buf, v);
+      return std::string(buf, r.ptr);
+    };
+    auto count = [&](const std::optional<std::int64_t>& v, const char* name, std::int64_t min,
+                     std::int64_t max = INT64_MAX) {
+      if (!v) return;
+      check(*v >= min && *v <= max,
+            std::string(name) + " = " + std::to_string(*v) + ": must be an integer " +
+                (max == INT64_MAX
+                     ? ">= " + std::to_string(min)
+                     : "in [" + std::to_string(min) + ", " + std::to_string(max) + "]"));
+    };
+    // The options that apply to one kind of scene only.
+    const char* silo_only[] = {"--outlet",           "--particles",    "--seed",
+                               "--checkpoint-every", "--save-packing", "--from-packing"};
+    const bool silo_given[] = {bool(outlet),           bool(particles),    bool(seed),
+                               bool(checkpoint_every), bool(save_packing), bool(from_packing)};
+    for (std::size_t k = 0; k < std::size(silo_only); ++k)
+      check(scene.is_silo || !silo_given[k], std::string(silo_only[k]) +
+                                                 ": only for a silo scene (this one, " +
+                                                 scene.file + ", lists its particles)");
+    check(!scene.is_silo || (!steps && !every),
+          std::string(steps ? "--steps" : "--every") +
+              ": only for an explicit scene (a silo scene runs its protocol: [protocol] and "
+              "[record])");
+    count(steps, "--steps", 0);
+    count(every, "--every", 1);
+    count(particles, "--particles", 1, silo::max_particles);
+    count(seed, "--seed", 0);
+    count(checkpoint_every, "--checkpoint-every", 0);
+    count(interrupt_at, "--interrupt-at-step", 0);
+    // What the command line set, named in a message about the scene's values.
+    std::string given;
+    auto note = [&](bool set, const std::string& what) {
+      if (set) given += (given.empty() ? "" : ", ") + what;
+    };
+    note(bool(outlet), "--outlet " + (outlet ? num(*outlet) : ""));
+    note(bool(friction), "--friction " + (friction ? num(*friction) : ""));
+    note(bool(particles), "--particles " + (particles ? std::to_string(*particles) : ""));
+    note(bool(dt), "--dt " + (dt ? num(*dt) : ""));
+    note(bool(depth), "--depth " + (depth ? num(*depth) : ""));
+    note(bool(model), "--model " + (model ? *model : ""));
+    if (steps) scene.steps = std::uint64_t(*steps);
     if (model) {
       check(*model == "planar" || *model == "quasi2d",
             "--model = " + *model + ": must be planar or quasi2d");
@@ -111,34 +161,35 @@ int main(int argc, char** argv) {
       scene.depth_d = *depth;
     }
     if (outlet) {
-      check(*outlet > 0, "--outlet = " + std::to_string(*outlet) + ": must be > 0 (diameters)");
+      check(*outlet > 0 && std::isfinite(*outlet),
+            "--outlet = " + num(*outlet) + ": must be a finite number > 0 (diameters)");
       scene.silo.outlet_d = *outlet;
     }
     if (friction) {
-      check(*friction >= 0, "--friction = " + std::to_string(*friction) + ": must be >= 0");
+      check(*friction >= 0 && std::isfinite(*friction),
+            "--friction = " + num(*friction) + ": must be a finite number >= 0");
       scene.material.friction = *friction;
     }
-    if (particles) {
-      check(*particles >= 1 && *particles < (1ull << 31),
-            "--particles = " + std::to_string(*particles) + ": must be an integer >= 1");
-      scene.silo.particles = std::uint32_t(*particles);
-    }
-    if (seed) scene.silo.seed = *seed;
+    if (particles) scene.silo.particles = std::uint32_t(*particles);
+    if (seed) scene.silo.seed = std::uint64_t(*seed);
     if (dt) {
-      if (!(*dt > 0.0)) throw silo::SceneError("--dt = " + std::to_string(*dt) + ": must be > 0");
+      check(*dt > 0.0 && std::isfinite(*dt),
+            "--dt = " + num(*dt) + ": must be a finite number > 0");
       scene.dt = *dt;
     }
     if (force_dt) scene.force_dt = true;
-    if (every) {
-      if (*every < 1) throw silo::SceneError("--every = 0: must be an integer >= 1");
-      scene.every_steps = *every;
-    }
+    if (every) scene.every_steps = std::uint64_t(*every);
     if (out) (scene.is_silo ? scene.out_dir : scene.trajectory) = *out;
-    silo::validate(scene);
-    // The time step against the scene's fastest impact: refused (exit 2) or warned about.
-    for (const auto& w :
-         silo::check_time_step(scene, silo::assess(scene, silo::fastest_speed(scene))))
-      std::fprintf(stderr, "silo_run: warning: %s\n", w.c_str());
+    try {
+      silo::validate(scene);
+      // The time step against the scene's fastest impact: refused (exit 2) or warned about.
+      for (const auto& w :
+           silo::check_time_step(scene, silo::assess(scene, silo::fastest_speed(scene))))
+        std::fprintf(stderr, "silo_run: warning: %s\n", w.c_str());
+    } catch (const silo::SceneError& e) {
+      if (given.empty()) throw;
+      throw silo::SceneError(std::string(e.what()) + " (the command line set " + given + ")");
+    }
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
     if (scene.is_silo) {
@@ -162,8 +213,8 @@ int main(int argc, char** argv) {
       o.stop = &stop_requested;
       o.progress_tty = isatty(2);
       o.quiet = quiet;
-      if (checkpoint_every) o.checkpoint_every = *checkpoint_every;
-      if (interrupt_at) o.interrupt_at_step = *interrupt_at;
+      if (checkpoint_every) o.checkpoint_every = std::uint64_t(*checkpoint_every);
+      if (interrupt_at) o.interrupt_at_step = std::uint64_t(*interrupt_at);
       if (resume) o.resume_dir = *resume;
       if (save_packing) o.save_packing = *save_packing;
       if (from_packing) o.from_packing = *from_packing;

@@ -39,8 +39,9 @@ CellGrid::Bounds CellGrid::bounds(std::span<const double> x, std::span<const dou
 
 void CellGrid::frame(const Bounds& all, std::size_t n, double cell_size, std::size_t parts,
                      std::size_t max_cells) {
-  // (No particles: one cell at the origin.)
-  double cell = cell_size;
+  // (No particles: one cell at the origin. Its size is then 2 R + skin with no radius, which
+  // is zero for a skin of zero, as a silo scene starts empty: any positive size frames it.)
+  double cell = cell_size > 0.0 ? cell_size : 1.0;
   auto along = [&](double extent) { return std::int64_t(std::floor(extent / cell)) + 1; };
   while (double(along(all.xmax - all.xmin)) * double(along(all.zmax - all.zmin)) >
          double(max_cells))

@@ -123,6 +123,15 @@ TEST_CASE("bad scenes are refused with a message naming file, key, value and ran
       {"not_toml", "steps = 60", "steps = = 60", "", "", "not valid TOML"},
       {"pair_order", "steps = 60", "steps = 60\n[neighbour]\npair_order = \"fast\"",
        "neighbour.pair_order", "fast", "\"auto\", \"list\" or \"memory\""},
+      {"omega_nan", "velocity = [-0.25, 0.0]\nomega = 0.0", "velocity = [-0.25, 0.0]\nomega = nan",
+       "particles[1].omega", "nan", "must be a finite number"},
+      {"friction_inf", "friction = 0.5", "friction = inf", "material.friction", "inf",
+       "must be a finite number >= 0"},
+      {"steps_float", "steps = 60", "steps = 60.0", "time.steps", "60.0", "must be an integer"},
+      {"dir_explicit", "every_steps = 1", "every_steps = 1\ndir = \"out\"", "output.dir", "out",
+       "only for a silo scene"},
+      {"no_particles", good, "[time]\nsteps = 60\n", "no_particles.toml", "",
+       "no particles: an explicit scene lists them"},
   };
   for (const auto& c : cases) {
     const auto o = run(replace(good, c.from, c.to), c.name);
@@ -145,4 +154,20 @@ TEST_CASE("bad command lines exit with 2", "[scene]") {
         2);
   CHECK(WEXITSTATUS(std::system(
             (std::string(SILO_RUN_EXE) + " /no/such/scene.toml 2> /dev/null").c_str())) == 2);
+  // The silo's options on an explicit scene, and counts below their range: refused, not
+  // ignored or wrapped.
+  namespace fs = std::filesystem;
+  const fs::path dir = silo::test::scratch("bad_scenes"), scene = dir / "cli.toml";
+  fs::create_directories(dir);
+  std::ofstream(scene) << good;
+  for (const char* args :
+       {"--outlet 3", "--seed 2", "--particles 10", "--steps -1", "--every -1"}) {
+    const fs::path traj = dir / "cli.bin";
+    fs::remove(traj);
+    const std::string cmd = std::string(SILO_RUN_EXE) + " " + scene.string() + " " + args +
+                            " --out " + traj.string() + " > /dev/null 2>&1";
+    INFO(args);
+    CHECK(WEXITSTATUS(std::system(cmd.c_str())) == 2);
+    CHECK_FALSE(fs::exists(traj));
+  }
 }

@@ -208,6 +208,21 @@ TEST_CASE("silo: bad input fails before the first step", "[silo][scene]") {
       {"negative", small_silo(5, -5), "", "silo.particles = -5"},
       {"cli_outlet", small_silo(5, 300), "--outlet 25", "silo.outlet_d = 25"},
       {"cli_count", small_silo(5, 300), "--particles 0", "--particles = 0"},
+      // A value from the command line is named as such; negative counts are refused, not
+      // wrapped; a count past its field's range is refused, not truncated.
+      {"cli_named", small_silo(5, 300), "--outlet 25", "(the command line set --outlet 25)"},
+      {"cli_negative_seed", small_silo(5, 300), "--seed -1", "--seed = -1: must be an integer"},
+      {"cli_steps", small_silo(5, 300), "--steps 10", "--steps: only for an explicit scene"},
+      {"cli_friction_inf", small_silo(5, 300), "--friction inf",
+       "--friction = inf: must be a finite"},
+      {"huge_count", "[silo]\nwidth_d = 20.0\nheight_d = 40.0\nparticles = 4294967496\n", "",
+       "silo.particles = 4294967496: must be an integer in [1, 2147483647]"},
+      {"trajectory_key", small_silo(5, 300) + "[output]\ntrajectory = \"mine.bin\"\n", "",
+       "output.trajectory = 'mine.bin': not for a silo scene"},
+      // Checked before the fill and settling, not after.
+      {"packing_folder", small_silo(5, 300), "--save-packing /nonexistent_silo_dir/p.bin",
+       "--save-packing = /nonexistent_silo_dir/p.bin: cannot be written"},
+      {"default_window", small_silo(17, 300), "", "(its default: the outlet width)"},
   };
   for (const auto& c : cases) {
     std::string err;
@@ -217,4 +232,19 @@ TEST_CASE("silo: bad input fails before the first step", "[silo][scene]") {
     CHECK(err.find(c.says) != std::string::npos);
     CHECK_FALSE(fs::exists(root / c.name / "traj.bin"));
   }
+}
+
+TEST_CASE("silo: a skin of zero runs (the empty silo's grid before the fill)", "[silo][scene]") {
+  // The first grid has no particle: its cell, 2 R + skin, was zero, and framing it never ended.
+  fs::create_directories(root);
+  const fs::path scene = root / "skin0.toml";
+  std::ofstream(scene) << "[silo]\nwidth_d = 20.0\nheight_d = 40.0\nparticles = 100\n"
+                       << "[protocol]\nwarmup_steps = 200\n[record]\nconsecutive_frames = 0\n"
+                       << "average_frames = 1\n[neighbour]\nskin = 0.0\n";
+  const std::string cmd = "timeout 120 " + std::string(SILO_RUN_EXE) + " " + scene.string() +
+                          " --quiet --out " + (root / "skin0").string() + " > /dev/null";
+  const int status = std::system(cmd.c_str());
+  REQUIRE(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == 0);
+  CHECK(fs::exists(root / "skin0" / "summary.json"));
 }
