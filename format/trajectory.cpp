@@ -558,6 +558,14 @@ struct TrajectoryReader::Impl {
       chunks.push_back(c);
       off += c.stored_bytes;
     }
+    if (truncation.empty() && off >= file_bytes) { // whole chunks, but no footer after them
+      std::uint64_t frames = 0;
+      for (const auto& k : chunks)
+        for (auto n : k.frames) frames += n;
+      truncation = "ends after frame " + std::to_string(frames) + " (byte " + std::to_string(off) +
+                   ") without its index: the writer did not close it (killed, or still "
+                   "writing), so later frames may be missing";
+    }
     data_end = off;
   }
 

@@ -4,6 +4,7 @@
 // PolyData with a .pvd time index (ParaView).
 #include <algorithm>
 #include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <filesystem>
@@ -38,6 +39,30 @@ std::FILE* create(const fs::path& p) {
   if (!f) throw Usage(p.string() + ": cannot create the output file");
   return f;
 }
+
+// An export's files, written as NAME.partial and renamed over NAME only once the whole export
+// has succeeded: a failed export (a damaged chunk half-way) leaves the files of an earlier one
+// as they were, and removes its own.
+class Staged {
+public:
+  std::FILE* create(const fs::path& p) {
+    std::FILE* f = ::create(partial(p));
+    files_.push_back(p);
+    return f;
+  }
+  void commit() {
+    for (const auto& p : files_) fs::rename(partial(p), p);
+    files_.clear();
+  }
+  ~Staged() {
+    std::error_code ec;
+    for (const auto& p : files_) fs::remove(partial(p), ec);
+  }
+
+private:
+  static fs::path partial(const fs::path& p) { return p.string() + ".partial"; }
+  std::vector<fs::path> files_;
+};
 
 struct Selection {
   std::optional<std::uint32_t> recording;
@@ -76,6 +101,13 @@ Selection select(const silo::TrajectoryReader& in, const std::string& path,
     s.first = num(frames.substr(0, colon), 0);
     s.last = num(frames.substr(colon + 1), UINT64_MAX);
     if (s.last <= s.first) throw Usage("--frames " + frames + ": B must be larger than A");
+    const std::uint64_t n = in.frame_count(*s.recording);
+    if (s.first >= n)
+      throw Usage("--frames " + frames + ": the recording " + recs[*s.recording].name + " has " +
+                  std::to_string(n) + " frames (0:" + std::to_string(n) + ")");
+    if (s.last != UINT64_MAX && s.last > n)
+      std::fprintf(stderr, "silo_replay: note: --frames %s: the recording %s ends at frame %llu\n",
+                   frames.c_str(), recs[*s.recording].name.c_str(), (unsigned long long)n);
   }
   return s;
 }
@@ -140,7 +172,8 @@ void export_csv(silo::TrajectoryReader& in, const Selection& sel, std::FILE* out
 void export_lammps(silo::TrajectoryReader& in, const Selection& sel, const fs::path& dir) {
   // One multi-frame dump, radius and velocity columns for OVITO. Planar: y = 0 and the y spin
   // (and torque) only; quasi2d: the real y components and all three spins (and torques).
-  std::FILE* out = create(dir / "traj.lammpstrj");
+  Staged staged;
+  std::FILE* out = staged.create(dir / "traj.lammpstrj");
   const auto& radius = in.header().radius;
   const bool q2d = spatial(in);
   std::string line;
@@ -188,12 +221,14 @@ void export_lammps(silo::TrajectoryReader& in, const Selection& sel, const fs::p
     }
   });
   std::fclose(out);
+  staged.commit();
 }
 
 void export_vtk(silo::TrajectoryReader& in, const Selection& sel, const fs::path& dir) {
   const auto& radius = in.header().radius;
   const bool q2d = spatial(in);
-  std::FILE* pvd = create(dir / "traj.pvd");
+  Staged staged;
+  std::FILE* pvd = staged.create(dir / "traj.pvd");
   std::fputs("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" "
              "byte_order=\"LittleEndian\">\n<Collection>\n",
              pvd);
@@ -202,7 +237,7 @@ void export_vtk(silo::TrajectoryReader& in, const Selection& sel, const fs::path
   for_frames(in, sel, [&](const silo::Frame& f) {
     char name[64];
     std::snprintf(name, sizeof name, "frame_%06llu.vtp", (unsigned long long)n++);
-    std::FILE* out = create(dir / name);
+    std::FILE* out = staged.create(dir / name);
     std::fprintf(out,
                  "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" "
                  "byte_order=\"LittleEndian\">\n<PolyData>\n<Piece NumberOfPoints=\"%zu\" "
@@ -261,6 +296,13 @@ void export_vtk(silo::TrajectoryReader& in, const Selection& sel, const fs::path
   });
   std::fputs("</Collection>\n</VTKFile>\n", pvd);
   std::fclose(pvd);
+  staged.commit();
+  // The frames of an earlier, longer export, which the index no longer names.
+  for (std::uint64_t k = n;; ++k) {
+    char name[64];
+    std::snprintf(name, sizeof name, "frame_%06llu.vtp", (unsigned long long)k);
+    if (!fs::remove(dir / name)) break;
+  }
 }
 
 void info(silo::TrajectoryReader& in, const std::string& path) {
@@ -372,7 +414,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> args;
   std::string format, out_dir, recording, frames;
   silo::AnalysisOptions opt;
-  std::uint64_t snapshot = 0;
+  std::int64_t snapshot = 0; // signed: a negative step is refused, not wrapped
   bool no_plots = false;
   app.add_option("command_or_trajectories", args,
                  "`info` and a trajectory, or the trajectories to analyse or export")
@@ -380,7 +422,16 @@ int main(int argc, char** argv) {
   app.add_option("--window", opt.window_d,
                  "side D of the square window above the outlet, in particle diameters "
                  "(default: the scene's outlet)")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Validator(
+          [](std::string& v) -> std::string {
+            double d = 0;
+            const auto r = std::from_chars(v.data(), v.data() + v.size(), d);
+            if (r.ec != std::errc() || r.ptr != v.data() + v.size() || !(d > 0) ||
+                !std::isfinite(d))
+              return "--window = " + v + ": must be a finite number > 0 (particle diameters)";
+            return {};
+          },
+          "D > 0"));
   app.add_option("--subsample", opt.subsample,
                  "analyse every K-th consecutive frame (to measure what a coarser stride misses)")
       ->check(CLI::Range(std::uint64_t(1), std::uint64_t(1000000)));
@@ -426,9 +477,10 @@ int main(int argc, char** argv) {
         throw Usage("--export " + format + " needs --out DIR");
       if (!out_dir.empty()) fs::create_directories(out_dir);
       if (format == "csv") {
-        std::FILE* out = out_dir.empty() ? stdout : create(fs::path(out_dir) / "traj.csv");
+        Staged staged;
+        std::FILE* out = out_dir.empty() ? stdout : staged.create(fs::path(out_dir) / "traj.csv");
         export_csv(in, sel, out);
-        if (out != stdout) std::fclose(out);
+        if (out != stdout) std::fclose(out), staged.commit();
       } else if (format == "lammps") {
         export_lammps(in, sel, out_dir);
       } else {
@@ -444,26 +496,41 @@ int main(int argc, char** argv) {
     };
     if (*snap) {
       if (args.size() > 1) throw Usage("--snapshot: one trajectory at a time");
+      if (snapshot < 0)
+        throw Usage("--snapshot = " + std::to_string(snapshot) + ": must be a step >= 0");
       silo::TrajectoryReader in(first);
       try {
-        silo::write_snapshot(in, snapshot, out_dir.empty() ? beside(first) : fs::path(out_dir),
-                             !no_plots);
+        silo::write_snapshot(in, std::uint64_t(snapshot),
+                             out_dir.empty() ? beside(first) : fs::path(out_dir), !no_plots);
       } catch (const silo::ReplayError& e) {
         throw Usage(first + ": " + e.what());
       }
       return exit_ok;
     }
-    std::vector<silo::Results> runs;
+    // Each run's folder: beside its trajectory, or in --out (a sweep: --out/<the trajectory's
+    // folder>). Two runs may not share one.
+    std::vector<fs::path> dirs;
     for (const auto& path : args) {
       fs::path dir = out_dir.empty() ? beside(path) : fs::path(out_dir);
-      if (args.size() > 1 && !out_dir.empty()) dir /= fs::path(path).parent_path().filename();
-      silo::Results r = analyse(path, opt);
-      auto plots = silo::write_run(r, path, dir);
-      janssen(beside(path), dir, plots);
-      if (!no_plots) silo::draw_plots(dir, plots);
-      silo::print_headline(r, path);
-      std::printf("  outputs: %s\n", (dir / "replay.json").string().c_str());
-      runs.push_back(std::move(r));
+      if (args.size() > 1 && !out_dir.empty()) dir /= fs::absolute(path).parent_path().filename();
+      for (std::size_t k = 0; k < dirs.size(); ++k)
+        if (fs::weakly_canonical(dirs[k]) == fs::weakly_canonical(dir))
+          throw Usage(args[k] + " and " + path + " would both write their analysis in " +
+                      dir.string() + " (a sweep names each run's folder after the folder of its " +
+                      "trajectory): give them folders of different names");
+      dirs.push_back(dir);
+    }
+    // Every run analysed before anything is written: a damaged trajectory in a sweep stops it
+    // with the outputs of earlier analyses as they were.
+    std::vector<silo::Results> runs;
+    for (const auto& path : args) runs.push_back(analyse(path, opt));
+    for (std::size_t k = 0; k < args.size(); ++k) {
+      const auto& path = args[k];
+      auto plots = silo::write_run(runs[k], path, dirs[k]);
+      janssen(beside(path), dirs[k], plots);
+      if (!no_plots) silo::draw_plots(dirs[k], plots);
+      silo::print_headline(runs[k], path);
+      std::printf("  outputs: %s\n", (dirs[k] / "replay.json").string().c_str());
     }
     if (runs.size() > 1) {
       fs::path dir = out_dir.empty() ? beside(args.front()).parent_path() : fs::path(out_dir);
@@ -480,6 +547,9 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "silo_replay: %s\n", e.what());
     return exit_invalid_input;
   } catch (const silo::ReplayError& e) {
+    std::fprintf(stderr, "silo_replay: %s\n", e.what());
+    return exit_invalid_input;
+  } catch (const fs::filesystem_error& e) { // an output folder that cannot be made
     std::fprintf(stderr, "silo_replay: %s\n", e.what());
     return exit_invalid_input;
   } catch (const std::exception& e) {

@@ -293,9 +293,10 @@ TEST_CASE("a writer killed at random moments leaves every complete chunk readabl
     INFO("trial " << trial << ": " << n << " frames, " << in.truncation());
     CHECK(n == in.frame_count(1));
     CHECK((n == 0 || last == n - 1)); // frames 0 .. n-1, none lost before the cut
-    if (!in.truncation().empty())
-      CHECK(in.truncation().find("truncated after frame " + std::to_string(n)) !=
-            std::string::npos);
+    // No footer: said either way, the frame count in the message.
+    CHECK(
+        (in.truncation().find("truncated after frame " + std::to_string(n)) != std::string::npos ||
+         in.truncation().find("ends after frame " + std::to_string(n) + " ") != std::string::npos));
   }
 }
 
@@ -342,8 +343,11 @@ TEST_CASE("a real silo run killed with SIGKILL leaves a readable trajectory", "[
       }
     INFO("killed after " << delay << " s: " << frames << " frames; " << in.truncation());
     CHECK(frames == in.frame_count(0));
-    // No footer; an incomplete last chunk is reported, a clean chunk boundary is not.
-    CHECK(in.truncation().empty() == (in.data_end() == fs::file_size(traj)));
+    // No footer, which is always said: an incomplete last chunk, or the missing index after
+    // a clean chunk boundary.
+    const bool boundary = in.data_end() == fs::file_size(traj);
+    CHECK(in.truncation().find(boundary ? "without its index" : "the last chunk is incomplete") !=
+          std::string::npos);
     with_frames += frames > 0;
   }
   CHECK(with_frames >= 1);

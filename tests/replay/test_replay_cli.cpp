@@ -158,4 +158,50 @@ TEST_CASE("replay: bad input says what is missing and how to get it", "[replay][
   fails(traj + " --subsample 3000", "collision statistics need at least 2");
   fails((dir / "missing.bin").string(), "cannot open");
   fails(traj + " --frames 0:2", "--recording and --frames go with --export");
+  fails(traj + " --window nan", "--window = nan: must be a finite number > 0");
+  fails(traj + " --snapshot -1", "--snapshot = -1: must be a step >= 0");
+  fails(traj + " --export csv --recording consecutive --frames 5000:6000",
+        "the recording consecutive has 3000 frames");
+  std::ofstream(dir / "a_file") << "x";
+  fails(traj + " --out " + (dir / "a_file" / "sub").string(), "cannot create directories");
+  // Two runs whose folders have one name would share one folder of the sweep.
+  const fs::path twin = dir / "twin" / "D5";
+  fs::create_directories(twin);
+  fs::copy_file(traj, twin / "traj.bin", fs::copy_options::overwrite_existing);
+  fails(traj + " " + (twin / "traj.bin").string() + " --no-plots --out " + (dir / "twins").string(),
+        "would both write their analysis in");
+}
+
+TEST_CASE("replay: a failed export or sweep leaves the earlier outputs as they were",
+          "[replay][bad-input]") {
+  const fs::path a = run_silo("D5", 5.0, 3000);
+  const std::string traj = (a / "traj.bin").string();
+  // A copy with a damaged byte in its last data chunk, found only once the export gets there.
+  const fs::path bad = dir / "damaged" / "D5b" / "traj.bin";
+  fs::create_directories(bad.parent_path());
+  std::string bytes = slurp(traj);
+  REQUIRE(bytes.size() > 100000);
+  bytes[bytes.size() - 20000] ^= 0x5a;
+  std::ofstream(bad, std::ios::binary) << bytes;
+  const fs::path out = dir / "export_kept";
+  fs::remove_all(out);
+  for (const std::string format : {"csv", "lammps", "vtk"}) {
+    INFO(format);
+    REQUIRE(sh(std::string(SILO_REPLAY_EXE) + " " + traj + " --export " + format + " --out " +
+               out.string() + " > /dev/null 2>&1") == 0);
+    const std::string name = format == "csv"      ? "traj.csv"
+                             : format == "lammps" ? "traj.lammpstrj"
+                                                  : "traj.pvd";
+    const std::string before = slurp(out / name);
+    CHECK(sh(std::string(SILO_REPLAY_EXE) + " " + bad.string() + " --export " + format + " --out " +
+             out.string() + " > /dev/null 2>&1") == 2);
+    CHECK(slurp(out / name) == before);
+    CHECK_FALSE(fs::exists(out / (name + ".partial")));
+  }
+  // A sweep with a damaged run writes nothing, not even the good run's analysis.
+  const fs::path sw = dir / "sweep_damaged";
+  fs::remove_all(sw);
+  CHECK(sh(std::string(SILO_REPLAY_EXE) + " " + traj + " " + bad.string() + " --no-plots --out " +
+           sw.string() + " > /dev/null 2>&1") == 2);
+  CHECK_FALSE(fs::exists(sw / "D5" / "replay.json"));
 }
