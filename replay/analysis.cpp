@@ -114,7 +114,8 @@ std::string analysis_precheck(const TrajectoryReader& in, const AnalysisOptions&
   }
   const auto rc = recording_index(h, "consecutive");
   const std::uint64_t n = rc == UINT32_MAX ? 0 : in.frame_count(rc);
-  if (n / std::max<std::uint64_t>(1, opt.subsample) < 2) {
+  const std::uint64_t k = std::max<std::uint64_t>(1, opt.subsample);
+  if ((n + k - 1) / k < 2) { // the frames kept: 0, K, 2K, ... below n
     std::snprintf(buf, sizeof buf,
                   "the trajectory has %llu consecutive frames%s: collision statistics need at "
                   "least 2 (thousands for useful errors); run silo_run with "

@@ -184,12 +184,18 @@ bool draw_plots(const fs::path& dir, const std::vector<std::string>& names) {
                  dir.string().c_str());
     return false;
   }
-  std::string cmd = "cd '" + dir.string() + "' && gnuplot";
-  for (const auto& n : names) cmd += " '" + n + ".gp'";
-  cmd += " 2>gnuplot.log";
-  if (std::system(cmd.c_str()) != 0) {
-    std::fprintf(stderr, "silo_replay: warning: gnuplot failed; see %s\n",
-                 (dir / "gnuplot.log").string().c_str());
+  // One gnuplot per script: a script that fails (a curve with nothing to draw) leaves the others
+  // drawn; its picture of an earlier analysis is removed, so that none stands beside new data.
+  std::string failed;
+  fs::remove(dir / "gnuplot.log");
+  for (const auto& n : names) {
+    fs::remove(dir / (n + ".svg"));
+    const std::string cmd = "cd '" + dir.string() + "' && gnuplot '" + n + ".gp' 2>>gnuplot.log";
+    if (std::system(cmd.c_str()) != 0) failed += (failed.empty() ? "" : ", ") + n;
+  }
+  if (!failed.empty()) {
+    std::fprintf(stderr, "silo_replay: warning: gnuplot could not draw %s; see %s\n",
+                 failed.c_str(), (dir / "gnuplot.log").string().c_str());
     return false;
   }
   fs::remove(dir / "gnuplot.log");
@@ -524,7 +530,10 @@ void write_sweep(const std::vector<Results>& runs, const std::vector<std::string
     f.add("gamma_star_of_D", fit_json(fgs, {"a", "b", "c"}));
     const auto fgv = fit(saturating, vc, gs, gse, {gs.back(), 1.0, 0.05});
     f.add("gamma_star_of_vc", fit_json(fgv, {"a", "b", "c"}));
-    const auto fvc = fit(exit_velocity, Dm, vc, vce, {1.0});
+    auto fvc = fit(exit_velocity, Dm, vc, vce, {1.0});
+    if (fvc.warning.empty() && !(fvc.p[0] > 0))
+      fvc.warning = "gamma <= 0: the exit velocities are not positive, so V_c = sqrt(gamma g D) "
+                    "does not describe them (its error is undefined)";
     f.add("vc_of_D", fit_json(fvc, {"gamma"}));
     const auto fbev = fit(beverloo, D, q, qe, {q.back() / std::pow(dmax, 1.5), 1.0});
     f.add("beverloo_n_3_2", fit_json(fbev, {"C", "k"}));

@@ -456,6 +456,21 @@ int main(int argc, char** argv) {
   }
   try {
     const std::string first = args.front();
+    // The options of one mode, refused in another rather than ignored.
+    const bool window = app.count("--window") > 0, subsample = app.count("--subsample") > 0;
+    const bool analysis_only = window || subsample || opt.allow_coarse_stride || no_plots;
+    if (first == "info" && (analysis_only || *snap || !format.empty() || !out_dir.empty()))
+      throw Usage("info takes a trajectory and no options");
+    if (!format.empty() && (analysis_only || *snap))
+      throw Usage("--export takes --recording, --frames and --out only (not --window, "
+                  "--subsample, --allow-coarse-stride, --no-plots or --snapshot)");
+    if (*snap && (window || subsample || opt.allow_coarse_stride))
+      throw Usage("--snapshot takes --out and --no-plots only (not --window, --subsample or "
+                  "--allow-coarse-stride)");
+    for (std::size_t k = first == "info" ? 1 : 0; k < args.size(); ++k)
+      if (fs::is_directory(args[k]))
+        throw Usage(args[k] + ": a folder; give its trajectory (" +
+                    (fs::path(args[k]) / "traj.bin").string() + ")");
     if (first == "info") {
       if (args.size() < 2) throw Usage("info: which trajectory? silo_replay info traj.bin");
       if (args.size() > 2) throw Usage("info: one trajectory at a time");
@@ -524,6 +539,10 @@ int main(int argc, char** argv) {
     // with the outputs of earlier analyses as they were.
     std::vector<silo::Results> runs;
     for (const auto& path : args) runs.push_back(analyse(path, opt));
+    for (std::size_t k = 1; k < runs.size(); ++k)
+      if (runs[k].g.model != runs[0].g.model)
+        throw Usage(args[0] + " is " + runs[0].g.model + ", " + args[k] + " " + runs[k].g.model +
+                    ": a sweep fits the runs of one model; analyse them as two sweeps");
     for (std::size_t k = 0; k < args.size(); ++k) {
       const auto& path = args[k];
       auto plots = silo::write_run(runs[k], path, dirs[k]);

@@ -159,6 +159,13 @@ TEST_CASE("replay: bad input says what is missing and how to get it", "[replay][
   fails((dir / "missing.bin").string(), "cannot open");
   fails(traj + " --frames 0:2", "--recording and --frames go with --export");
   fails(traj + " --window nan", "--window = nan: must be a finite number > 0");
+  fails(traj + " --export csv --window 3", "--export takes --recording, --frames and --out only");
+  fails("info " + traj + " --export csv", "info takes a trajectory and no options");
+  fails(a.string(), "a folder; give its trajectory");
+  const fs::path planar = run_silo("P5", 5.0, 300, 1, "planar");
+  fails(traj + " " + (planar / "traj.bin").string() + " --no-plots --out " +
+            (dir / "mixed").string(),
+        "a sweep fits the runs of one model");
   fails(traj + " --snapshot -1", "--snapshot = -1: must be a step >= 0");
   fails(traj + " --export csv --recording consecutive --frames 5000:6000",
         "the recording consecutive has 3000 frames");
