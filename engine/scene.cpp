@@ -101,12 +101,13 @@ public:
                 const Range& range) {
     const toml::node* n = t.get(key);
     if (!n) return def;
-    const std::string finite = range.lo == -INFINITY && range.hi == INFINITY
-                                   ? "a finite number"
-                                   : "a finite number " + range.text();
-    if (!n->is_number()) fail(n, join(path, key), text(*n), "must be " + finite);
+    auto finite = [&] { // (made only for a message)
+      return range.lo == -INFINITY && range.hi == INFINITY ? std::string("a finite number")
+                                                           : "a finite number " + range.text();
+    };
+    if (!n->is_number()) fail(n, join(path, key), text(*n), "must be " + finite());
     const double v = n->value<double>().value();
-    if (!std::isfinite(v)) fail(n, join(path, key), text(*n), "must be " + finite);
+    if (!std::isfinite(v)) fail(n, join(path, key), text(*n), "must be " + finite());
     if (!range.contains(v)) fail(n, join(path, key), text(*n), "must be " + range.text());
     return v;
   }
@@ -117,14 +118,15 @@ public:
                       std::uint64_t max = std::uint64_t(INT64_MAX)) {
     const toml::node* n = t.get(key);
     if (!n) return def;
-    const std::string allowed =
-        max == std::uint64_t(INT64_MAX)
-            ? "must be an integer >= " + std::to_string(min)
-            : "must be an integer in [" + std::to_string(min) + ", " + std::to_string(max) + "]";
-    if (!n->is_integer()) fail(n, join(path, key), text(*n), allowed);
+    auto allowed = [&] { // (made only for a message)
+      return max == std::uint64_t(INT64_MAX) ? "must be an integer >= " + std::to_string(min)
+                                             : "must be an integer in [" + std::to_string(min) +
+                                                   ", " + std::to_string(max) + "]";
+    };
+    if (!n->is_integer()) fail(n, join(path, key), text(*n), allowed());
     const std::int64_t v = n->value<std::int64_t>().value();
     if (v < std::int64_t(min) || std::uint64_t(v) > max)
-      fail(n, join(path, key), text(*n), allowed);
+      fail(n, join(path, key), text(*n), allowed());
     return std::uint64_t(v);
   }
 
