@@ -370,7 +370,12 @@ std::vector<std::string> write_run(const Results& r, const std::string& trajecto
 void print_headline(const Results& r, const std::string& trajectory) {
   auto pm = [](double v, double e) {
     char b[80];
-    std::snprintf(b, sizeof b, "%.5g +- %.2g", v, e);
+    if (!std::isfinite(v))
+      std::snprintf(b, sizeof b, "none (no samples)");
+    else if (!std::isfinite(e))
+      std::snprintf(b, sizeof b, "%.5g (no error estimate: too short)", v);
+    else
+      std::snprintf(b, sizeof b, "%.5g +- %.2g", v, e);
     return std::string(b);
   };
   char model[80] = "";
@@ -509,38 +514,58 @@ void write_sweep(const std::vector<Results>& runs, const std::vector<std::string
   Curve curves;
   curves.columns = {"friction",         "x", "phi_fit", "gamma_star_fit", "vc_fit", "beverloo_fit",
                     "gamma_star_vc_fit"};
+  // A fit over the runs whose point and error are defined: a run too short for an error (its
+  // error is NaN, stats.hpp) is left out, and the fit says so. p0 from the points kept.
+  auto fit_defined = [](const Model& model, const std::vector<double>& x,
+                        const std::vector<double>& y, const std::vector<double>& e, auto p0) {
+    std::vector<double> kx, ky, ke;
+    for (std::size_t k = 0; k < x.size(); ++k)
+      if (std::isfinite(x[k]) && std::isfinite(y[k]) && std::isfinite(e[k]))
+        kx.push_back(x[k]), ky.push_back(y[k]), ke.push_back(std::max(e[k], 1e-12));
+    FitResult r = fit(model, kx, ky, ke, p0(ky.empty() ? 1.0 : ky.back()));
+    if (const std::size_t left = x.size() - kx.size(); left > 0)
+      r.warning = std::to_string(left) + " of " + std::to_string(x.size()) +
+                  " runs left out (no error estimate)" +
+                  (r.warning.empty() ? "" : "; " + r.warning);
+    return r;
+  };
   for (const auto& [mu, rs] : by_mu) {
     std::vector<double> D, phi, phie, gs, gse, vc, vce, q, qe;
     for (auto* r : rs) {
       D.push_back(r->g.outlet / r->g.d);
-      phi.push_back(r->phi.mean), phie.push_back(std::max(r->phi.stderr_, 1e-12));
-      gs.push_back(r->gamma_star), gse.push_back(std::max(r->gamma_star_err, 1e-12));
-      vc.push_back(r->vc.mean), vce.push_back(std::max(r->vc.stderr_, 1e-12));
-      q.push_back(r->flow_rate.mean), qe.push_back(std::max(r->flow_rate.stderr_, 1e-12));
+      phi.push_back(r->phi.mean), phie.push_back(r->phi.stderr_);
+      gs.push_back(r->gamma_star), gse.push_back(r->gamma_star_err);
+      vc.push_back(r->vc.mean), vce.push_back(r->vc.stderr_);
+      q.push_back(r->flow_rate.mean), qe.push_back(r->flow_rate.stderr_);
     }
     std::vector<double> Dm;
     for (double v : D) Dm.push_back(v * rs.front()->g.d);
     const double dmax = *std::max_element(D.begin(), D.end());
-    const double phimin = *std::min_element(phi.begin(), phi.end());
     Json f;
     f.add("runs", double(rs.size()));
-    const auto fphi = fit(saturating, D, phi, phie, {phi.back(), -0.2, 3.0});
+    using P = std::vector<double>;
+    const auto fphi = fit_defined(saturating, D, phi, phie, [](double y) {
+      return P{y, -0.2, 3.0};
+    });
     f.add("phi_of_D", fit_json(fphi, {"a", "b", "c"}));
-    const auto fgs = fit(saturating, D, gs, gse, {gs.back(), 1.0, 3.0});
+    const auto fgs = fit_defined(saturating, D, gs, gse, [](double y) { return P{y, 1.0, 3.0}; });
     f.add("gamma_star_of_D", fit_json(fgs, {"a", "b", "c"}));
-    const auto fgv = fit(saturating, vc, gs, gse, {gs.back(), 1.0, 0.05});
+    const auto fgv = fit_defined(saturating, vc, gs, gse, [](double y) { return P{y, 1.0, 0.05}; });
     f.add("gamma_star_of_vc", fit_json(fgv, {"a", "b", "c"}));
-    auto fvc = fit(exit_velocity, Dm, vc, vce, {1.0});
+    auto fvc = fit_defined(exit_velocity, Dm, vc, vce, [](double) { return P{1.0}; });
     if (fvc.warning.empty() && !(fvc.p[0] > 0))
       fvc.warning = "gamma <= 0: the exit velocities are not positive, so V_c = sqrt(gamma g D) "
                     "does not describe them (its error is undefined)";
     f.add("vc_of_D", fit_json(fvc, {"gamma"}));
-    const auto fbev = fit(beverloo, D, q, qe, {q.back() / std::pow(dmax, 1.5), 1.0});
+    const auto fbev = fit_defined(beverloo, D, q, qe, [&](double y) {
+      return P{y / std::pow(dmax, 1.5), 1.0};
+    });
     f.add("beverloo_n_3_2", fit_json(fbev, {"C", "k"}));
-    const auto fbevn = fit(beverloo, D, q, qe, {fbev.p[0], fbev.p[1], 1.5});
+    const auto fbevn = fit_defined(beverloo, D, q, qe, [&](double) {
+      return P{fbev.p[0], fbev.p[1], 1.5};
+    });
     f.add("beverloo_free_n", fit_json(fbevn, {"C", "k", "n"}));
     all.add("friction_" + num(mu), f);
-    (void)phimin;
     const double dmin = *std::min_element(D.begin(), D.end());
     for (int k = 0; k <= 100; ++k) {
       const double x = dmin + (dmax - dmin) * k / 100.0;

@@ -10,17 +10,19 @@ Estimate block_average(std::span<const double> s, std::size_t block) {
   e.samples = s.size();
   e.block = std::max<std::size_t>(1, block);
   e.blocks = s.size() / e.block;
-  if (e.blocks == 0) return e;
+  // Undefined, not zero: no mean without samples, no error from fewer than two blocks.
+  e.mean = e.stderr_ = NAN;
+  if (s.empty()) return e;
+  double total = 0;
+  for (double v : s) total += v;
+  e.mean = total / double(s.size());
+  if (e.blocks < 2) return e;
   std::vector<double> m(e.blocks, 0.0);
   for (std::size_t b = 0; b < e.blocks; ++b) {
     double sum = 0;
     for (std::size_t k = 0; k < e.block; ++k) sum += s[b * e.block + k];
     m[b] = sum / double(e.block);
   }
-  double total = 0;
-  for (double v : s) total += v;
-  e.mean = total / double(s.size());
-  if (e.blocks < 2) return e;
   double mb = 0, var = 0;
   for (double v : m) mb += v;
   mb /= double(e.blocks);
@@ -62,10 +64,11 @@ Estimate block_ratio(std::span<const double> num, std::span<const double> den) {
   double sn = 0, sd = 0;
   for (double v : num) sn += v;
   for (double v : den) sd += v;
-  const double R = sd > 0 ? sn / sd : 0.0;
+  const double R = sd > 0 ? sn / sd : NAN; // no events: no mean
   auto at = [&](std::size_t block) {
     Estimate e;
     e.mean = R;
+    e.stderr_ = NAN; // unless two blocks of events give one
     e.samples = std::size_t(sd);
     e.block = block;
     e.blocks = num.size() / block;
@@ -78,7 +81,7 @@ Estimate block_ratio(std::span<const double> num, std::span<const double> den) {
       dsum += db;
     }
     const double dmean = dsum / double(e.blocks);
-    e.stderr_ = dmean > 0 ? std::sqrt(ss / (double(e.blocks) * double(e.blocks - 1))) / dmean : 0.0;
+    e.stderr_ = dmean > 0 ? std::sqrt(ss / (double(e.blocks) * double(e.blocks - 1))) / dmean : NAN;
     return e;
   };
   return choose_level(num.size(), at);

@@ -9,7 +9,8 @@
 namespace silo {
 
 // A mean with its standard error from blocks of `block` consecutive samples (1: the samples
-// were uncorrelated at the resolution of the series).
+// were uncorrelated at the resolution of the series). Undefined is NaN, not zero: the mean of
+// no samples (or no events), the error from fewer than two blocks (JSON null, CSV nan).
 struct Estimate {
   double mean = 0.0, stderr_ = 0.0;
   std::size_t samples = 0, block = 1, blocks = 0;

@@ -410,3 +410,19 @@ TEST_CASE("replay: the contact matrix equals the engine's in every frame", "[rep
   CHECK(frames_with_contacts > 1000);
   CHECK(mismatches == 0);
 }
+
+TEST_CASE("replay: what cannot be estimated is undefined, not zero", "[replay][errors]") {
+  // No samples: no mean; one block: a mean but no error; two blocks: both.
+  const std::vector<double> none, one{2.0}, two{1.0, 3.0};
+  CHECK(std::isnan(silo::block_average(none).mean));
+  CHECK(std::isnan(silo::block_average(none).stderr_));
+  CHECK(silo::block_average(one).mean == 2.0);
+  CHECK(std::isnan(silo::block_average(one).stderr_));
+  CHECK(silo::block_average(two, 1).stderr_ == Approx(1.0));
+  // The ratio of sums: no events, no mean; events in one frame, no error.
+  CHECK(std::isnan(
+      silo::block_ratio(std::vector<double>{0.0, 0.0}, std::vector<double>{0.0, 0.0}).mean));
+  const auto single = silo::block_ratio(std::vector<double>{4.0}, std::vector<double>{2.0});
+  CHECK(single.mean == 2.0);
+  CHECK(std::isnan(single.stderr_));
+}
