@@ -16,14 +16,19 @@
 
 namespace silo {
 
-namespace {
-
-// The shortest decimal that reads back to the same double, as messages show numbers.
 std::string shortest(double v) {
   char buf[32];
   auto r = std::to_chars(buf, buf + sizeof buf, v);
   return std::string(buf, r.ptr);
 }
+
+std::string integer_range(std::uint64_t min, std::uint64_t max) {
+  return max == std::uint64_t(INT64_MAX)
+             ? "an integer >= " + std::to_string(min)
+             : "an integer in [" + std::to_string(min) + ", " + std::to_string(max) + "]";
+}
+
+namespace {
 
 // The same as a TOML float (which needs a '.' or an exponent to stay a float).
 std::string fmt(double v) {
@@ -118,15 +123,10 @@ public:
                       std::uint64_t max = std::uint64_t(INT64_MAX)) {
     const toml::node* n = t.get(key);
     if (!n) return def;
-    auto allowed = [&] { // (made only for a message)
-      return max == std::uint64_t(INT64_MAX) ? "must be an integer >= " + std::to_string(min)
-                                             : "must be an integer in [" + std::to_string(min) +
-                                                   ", " + std::to_string(max) + "]";
-    };
-    if (!n->is_integer()) fail(n, join(path, key), text(*n), allowed());
+    if (!n->is_integer()) fail(n, join(path, key), text(*n), "must be " + integer_range(min, max));
     const std::int64_t v = n->value<std::int64_t>().value();
     if (v < std::int64_t(min) || std::uint64_t(v) > max)
-      fail(n, join(path, key), text(*n), allowed());
+      fail(n, join(path, key), text(*n), "must be " + integer_range(min, max));
     return std::uint64_t(v);
   }
 

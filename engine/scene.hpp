@@ -17,6 +17,12 @@ struct SceneError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// A number as the messages write it: the shortest decimal that reads back to the same double.
+std::string shortest(double v);
+// The integers from min to max as the messages write them ("an integer >= min" for max =
+// INT64_MAX, TOML's largest).
+std::string integer_range(std::uint64_t min, std::uint64_t max);
+
 // The most particles a silo scene takes (the pairs' memory order marks a pair's second
 // particle in an index's top bit: World::order_pairs()).
 inline constexpr std::uint32_t max_particles = (1u << 31) - 1;

@@ -1,5 +1,4 @@
 // silo_run: runs a scene (see docs/scene-format.md) and writes its trajectory.
-#include <charconv>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -102,20 +101,13 @@ int main(int argc, char** argv) {
     auto check = [](bool ok, const std::string& what) {
       if (!ok) throw silo::SceneError(what);
     };
-    // A number as the messages write it (the shortest form that reads back).
-    auto num = [](double v) {
-      char buf[32];
-      const auto r = std::to_chars(buf, buf + sizeof buf, v);
-      return std::string(buf, r.ptr);
-    };
+    const auto num = silo::shortest;
     auto count = [&](const std::optional<std::int64_t>& v, const char* name, std::int64_t min,
                      std::int64_t max = INT64_MAX) {
       if (!v) return;
       check(*v >= min && *v <= max,
-            std::string(name) + " = " + std::to_string(*v) + ": must be an integer " +
-                (max == INT64_MAX
-                     ? ">= " + std::to_string(min)
-                     : "in [" + std::to_string(min) + ", " + std::to_string(max) + "]"));
+            std::string(name) + " = " + std::to_string(*v) + ": must be " +
+                silo::integer_range(std::uint64_t(min), std::uint64_t(max)));
     };
     // The options that apply to one kind of scene only.
     const char* silo_only[] = {"--outlet",           "--particles",    "--seed",

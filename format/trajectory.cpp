@@ -538,6 +538,12 @@ struct TrajectoryReader::Impl {
   void scan() {
     // No usable footer: walk the chunks from the header on.
     chunks.clear();
+    auto frames = [&] { // in the whole chunks found so far
+      std::uint64_t n = 0;
+      for (const auto& k : chunks)
+        for (auto f : k.frames) n += f;
+      return std::to_string(n);
+    };
     std::uint64_t off = data_start;
     while (off < file_bytes) {
       ChunkInfo c;
@@ -547,22 +553,15 @@ struct TrajectoryReader::Impl {
       if (whole && tag != chunk_tag)
         bad("chunk at byte " + std::to_string(off) + " is corrupt (bad tag)");
       if (!whole || c.raw_bytes > max_raw_chunk || c.stored_bytes > file_bytes - off) {
-        std::uint64_t frames = 0;
-        for (const auto& k : chunks)
-          for (auto n : k.frames) frames += n;
-        truncation = "truncated after frame " + std::to_string(frames) + " (byte " +
-                     std::to_string(off) + " of " + std::to_string(file_bytes) +
-                     "): the last chunk is incomplete";
+        truncation = "truncated after frame " + frames() + " (byte " + std::to_string(off) +
+                     " of " + std::to_string(file_bytes) + "): the last chunk is incomplete";
         break;
       }
       chunks.push_back(c);
       off += c.stored_bytes;
     }
     if (truncation.empty() && off >= file_bytes) { // whole chunks, but no footer after them
-      std::uint64_t frames = 0;
-      for (const auto& k : chunks)
-        for (auto n : k.frames) frames += n;
-      truncation = "ends after frame " + std::to_string(frames) + " (byte " + std::to_string(off) +
+      truncation = "ends after frame " + frames() + " (byte " + std::to_string(off) +
                    ") without its index: the writer did not close it (killed, or still "
                    "writing), so later frames may be missing";
     }

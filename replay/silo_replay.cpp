@@ -232,11 +232,15 @@ void export_vtk(silo::TrajectoryReader& in, const Selection& sel, const fs::path
   std::fputs("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" "
              "byte_order=\"LittleEndian\">\n<Collection>\n",
              pvd);
+  auto frame_name = [](std::uint64_t k) {
+    char name[64];
+    std::snprintf(name, sizeof name, "frame_%06llu.vtp", (unsigned long long)k);
+    return std::string(name);
+  };
   std::uint64_t n = 0;
   std::string s;
   for_frames(in, sel, [&](const silo::Frame& f) {
-    char name[64];
-    std::snprintf(name, sizeof name, "frame_%06llu.vtp", (unsigned long long)n++);
+    const std::string name = frame_name(n++);
     std::FILE* out = staged.create(dir / name);
     std::fprintf(out,
                  "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" "
@@ -292,17 +296,13 @@ void export_vtk(silo::TrajectoryReader& in, const Selection& sel, const fs::path
     s.clear();
     put(s, f.time);
     std::fprintf(pvd, "<DataSet timestep=\"%s\" group=\"\" part=\"0\" file=\"%s\"/>\n", s.c_str(),
-                 name);
+                 name.c_str());
   });
   std::fputs("</Collection>\n</VTKFile>\n", pvd);
   std::fclose(pvd);
   staged.commit();
   // The frames of an earlier, longer export, which the index no longer names.
-  for (std::uint64_t k = n;; ++k) {
-    char name[64];
-    std::snprintf(name, sizeof name, "frame_%06llu.vtp", (unsigned long long)k);
-    if (!fs::remove(dir / name)) break;
-  }
+  while (fs::remove(dir / frame_name(n))) ++n;
 }
 
 void info(silo::TrajectoryReader& in, const std::string& path) {
