@@ -128,17 +128,9 @@ int main(int argc, char** argv) {
     count(seed, "--seed", 0);
     count(checkpoint_every, "--checkpoint-every", 0);
     count(interrupt_at, "--interrupt-at-step", 0);
-    // What the command line set, named in a message about the scene's values.
+    // The values the command line set, named in a message about the scene's values.
     std::string given;
-    auto note = [&](bool set, const std::string& what) {
-      if (set) given += (given.empty() ? "" : ", ") + what;
-    };
-    note(bool(outlet), "--outlet " + (outlet ? num(*outlet) : ""));
-    note(bool(friction), "--friction " + (friction ? num(*friction) : ""));
-    note(bool(particles), "--particles " + (particles ? std::to_string(*particles) : ""));
-    note(bool(dt), "--dt " + (dt ? num(*dt) : ""));
-    note(bool(depth), "--depth " + (depth ? num(*depth) : ""));
-    note(bool(model), "--model " + (model ? *model : ""));
+    auto note = [&](const std::string& what) { given += (given.empty() ? "" : ", ") + what; };
     if (steps) scene.steps = std::uint64_t(*steps);
     if (model) {
       check(*model == "planar" || *model == "quasi2d",
@@ -147,27 +139,35 @@ int main(int argc, char** argv) {
             "--model = " + *model + ": an explicit scene's particles are given for model = " +
                 scene.model + "; change the scene file instead");
       scene.model = *model;
+      note("--model " + *model);
     }
     if (depth) {
       check(scene.quasi2d(), "--depth: only with the quasi2d model (--model quasi2d)");
       scene.depth_d = *depth;
+      note("--depth " + num(*depth));
     }
     if (outlet) {
       check(*outlet > 0 && std::isfinite(*outlet),
             "--outlet = " + num(*outlet) + ": must be a finite number > 0 (diameters)");
       scene.silo.outlet_d = *outlet;
+      note("--outlet " + num(*outlet));
     }
     if (friction) {
       check(*friction >= 0 && std::isfinite(*friction),
             "--friction = " + num(*friction) + ": must be a finite number >= 0");
       scene.material.friction = *friction;
+      note("--friction " + num(*friction));
     }
-    if (particles) scene.silo.particles = std::uint32_t(*particles);
+    if (particles) {
+      scene.silo.particles = std::uint32_t(*particles);
+      note("--particles " + std::to_string(*particles));
+    }
     if (seed) scene.silo.seed = std::uint64_t(*seed);
     if (dt) {
       check(*dt > 0.0 && std::isfinite(*dt),
             "--dt = " + num(*dt) + ": must be a finite number > 0");
       scene.dt = *dt;
+      note("--dt " + num(*dt));
     }
     if (force_dt) scene.force_dt = true;
     if (every) scene.every_steps = std::uint64_t(*every);
